@@ -83,6 +83,9 @@ install_project() {
     | LC_ALL=C sort | xargs sha256sum | sha256sum | cut -d' ' -f1)
   is_current project "$key" && [ -x "$VENV/lib/fes_gait/trajectory_player" ] && return 0
   log "installing fes_gait with its node executables"
+  # numba checks a cached kernel against its own file only: one that inlines a kernel from another
+  # file (plant_kernel calls contact's) would keep the old code, so the old caches go first
+  find "$VENV"/lib/python*/site-packages/fes_gait -name '*.nb[ic]' -delete 2>/dev/null || true
   (cd "$ROOT" && "$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation --force-reinstall .)
   log "compiling the numba kernels of the installed package (about 30 s the first time)"
   (cd "$VENV" && "$VENV/bin/python" "$ROOT/scripts/warm_numba_cache.py") >&2
