@@ -157,3 +157,33 @@ def test_measured_reaction_rejects_bad_input(model):
         contact.measured_ground_reaction_forces(model, np.zeros(12), np.zeros(2), np.zeros(2))
     with pytest.raises(ValueError, match="centre of pressure x must be finite"):
         contact.measured_ground_reaction_forces(model, np.zeros(12), np.zeros((2, 2)), np.zeros(2), [0.0, math.nan])
+
+
+def test_implicit_terms_fade_in_with_the_element_force(law):
+    """Below RELEASE_FORCE an element's stiffness and damping leave the implicit step (module docstring)."""
+    k = 4000.0
+    for compression in (0.0002, 0.0005, 0.001, 0.002, 0.01):
+        fx, fy, ky, cy, cx = force(law, compression, vx=0.1, vy=-0.05)
+        implicit = contact.smooth_step(fy / contact.RELEASE_FORCE)
+        assert ky == pytest.approx(k * implicit)
+        assert 0.0 <= implicit <= 1.0 and (implicit == 1.0) == (fy >= contact.RELEASE_FORCE)
+    assert force(law, 0.01)[2] == k  # a loaded element is fully implicit
+
+
+def test_contact_segment_loads_are_the_resultants_of_the_elements(model):
+    """Per segment force and moment about its proximal joint: per foot they sum to the reported reaction,
+    and applied at the joints (segment_load_forces) they give the contact's generalised forces."""
+    rng = np.random.default_rng(3)
+    touching = 0
+    for _ in range(10):
+        state = plant.initial_state(plant.PlantModel(model), rng.normal(size=10) * 0.1, clearance=-0.015)
+        qd = rng.normal(size=12) * 0.1
+        tau, _, reactions = contact.ground_contact(model, state.q, qd)
+        loads = contact.contact_segment_loads(model, state.q, qd)
+        touching += np.abs(loads[:, 1]).max() > 10.0
+        np.testing.assert_allclose(loads[[0, 2], :2] + loads[[1, 3], :2], reactions[:, :2], atol=1e-9)
+        np.testing.assert_allclose(contact.segment_load_forces(model, state.q, loads), tau,
+                                   atol=1e-9 * max(1.0, np.abs(tau).max()))
+    assert touching >= 5
+    with pytest.raises(ValueError, match="contact loads"):
+        contact.segment_load_forces(model, state.q, np.full((4, 3), np.nan))

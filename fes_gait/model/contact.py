@@ -18,6 +18,13 @@ optional friction_coefficient mu caps |F_x| <= mu F_y (Coulomb). Forces act on t
 attachment point. The kernel also returns each element's stiffness k and damping c_v, c_h for the
 plant's linearly implicit integrator.
 
+Integration: the linearly implicit step treats an element as the linear spring-damper it is at the
+step's start. An element about to leave the floor would then pull it back for the rest of the
+step (F + dF < 0, where the law clips at 0): on a 10 g toe that is a jolt of several degrees per
+second at every toe-off. So an element's implicit terms fade in with its force by the smooth step
+S(F_y / RELEASE_FORCE): an element carrying under 5 N (about 1 mm of compression) is integrated
+explicitly, which its small stiffness and damping there allow.
+
 Measured ground reactions. Per foot a force (Fx, Fy) acting on the foot segment either at the
 centre of pressure (x on the floor) with a free moment, or at the ankle with an ankle moment
 (the thesis applies them at the ankle). Both become generalised forces through the same rule:
@@ -33,6 +40,10 @@ from fes_gait.model import skeleton
 from fes_gait.model.joints import N_COORDINATES, ROOT_DOFS, SEGMENT_INDEX
 
 FOOT_SEGMENTS = (SEGMENT_INDEX["r_foot"], SEGMENT_INDEX["l_foot"])  # frame origin = ankle centre
+RELEASE_FORCE = 5.0  # N: below it an element's stiffness and damping fade out of the implicit step
+# The segments the contact elements hang from; each frame's origin is its proximal joint (ankle, toe joint).
+CONTACT_SEGMENTS = ("r_foot", "r_toe", "l_foot", "l_toe")
+CONTACT_SEGMENT_INDEX = np.array([SEGMENT_INDEX[name] for name in CONTACT_SEGMENTS])
 
 
 @njit(cache=True)
@@ -47,7 +58,8 @@ def smooth_step(s):
 
 @njit(cache=True)
 def element_force(height, vx, vy, law):
-    """(F_x, F_y, stiffness, vertical damping, horizontal damping) of one element.
+    """(F_x, F_y, stiffness, vertical damping, horizontal damping) of one element; the last three are
+    its terms in the implicit step, faded in with F_y over RELEASE_FORCE (module docstring).
 
     law: floor_height, stiffness, rest_length, critical_compression, max_vertical_damping,
     critical_vertical_force, max_horizontal_damping, friction_coefficient (inf: none).
@@ -66,7 +78,8 @@ def element_force(height, vx, vy, law):
     if abs(fx) > limit:
         fx = limit if fx > 0.0 else -limit
         horizontal_damping = 0.0
-    return fx, fy, law[1], vertical_damping, horizontal_damping
+    implicit = smooth_step(fy / RELEASE_FORCE)
+    return fx, fy, law[1] * implicit, vertical_damping * implicit, horizontal_damping * implicit
 
 
 @njit(cache=True)
@@ -192,10 +205,41 @@ def ground_contact(model, q, qd):
     return tau, element_forces, foot_reactions
 
 
-def element_positions(model, q):
-    """World positions (18, 2) of the contact element attachment points."""
+def contact_segment_loads(model, q, qd):
+    """The contact model's load on each of CONTACT_SEGMENTS (4, 3): F_x, F_y [N] and the moment [N m]
+    about the segment's proximal joint centre (its frame origin), i.e. the resultant of its elements."""
+    _, element_forces, _ = ground_contact(model, q, qd)
+    origins, trig = skeleton.frames(model, q)
+    arms = element_positions(model, q, (origins, trig)) - origins[model.contact.element_segments]
+    moments = arms[:, 0] * element_forces[:, 1] - arms[:, 1] * element_forces[:, 0]
+    loads = np.zeros((len(CONTACT_SEGMENTS), 3))
+    for row, segment in enumerate(CONTACT_SEGMENT_INDEX):
+        on = model.contact.element_segments == segment
+        loads[row] = [*element_forces[on].sum(axis=0), moments[on].sum()]
+    return loads
+
+
+def segment_load_forces(model, q, loads):
+    """Generalised forces (12,) of loads (4, 3) on CONTACT_SEGMENTS (as `contact_segment_loads`): each
+    force acts at the segment's proximal joint centre of this model, with its moment on the segment."""
+    loads = np.asarray(loads, dtype=float)
+    if loads.shape != (len(CONTACT_SEGMENTS), 3) or not np.all(np.isfinite(loads)):
+        raise ValueError(f"contact loads must be finite, shape {(len(CONTACT_SEGMENTS), 3)}, got {loads.shape}")
+    tau = np.zeros(N_COORDINATES)
+    for (fx, fy, moment), segment in zip(loads, CONTACT_SEGMENT_INDEX):
+        if fx or fy or moment:
+            tau += skeleton.generalised_forces_from_point_force(model, q, segment, (0.0, 0.0), (fx, fy))
+            tau[ROOT_DOFS + segment] += moment
+    return tau
+
+
+def element_positions(model, q, frames=None):
+    """World positions (18, 2) of the contact element attachment points (frames: skeleton.frames(model, q))."""
     c = model.contact
-    return np.array([skeleton.point_position(model, q, s, p) for s, p in zip(c.element_segments, c.element_points)])
+    origins, trig = skeleton.frames(model, q) if frames is None else frames
+    cos, sin = trig[c.element_segments, 0], trig[c.element_segments, 1]
+    x, y = c.element_points[:, 0], c.element_points[:, 1]
+    return origins[c.element_segments] + np.column_stack([cos * x - sin * y, sin * x + cos * y])
 
 
 def _per_foot(values, shape, name):
