@@ -8,7 +8,7 @@ from fes_gait.model.joints import JOINT_INDEX, SEGMENT_INDEX, joint_angles, segm
 from fes_gait.reference import (
     ReferenceDataError, build_reference, load_reference, read_gait_data, sample_at,
 )
-from fes_gait.reference.events import heel_strikes
+from fes_gait.reference.events import STANCE_RAMP, TOE_RETURN, heel_strikes
 from fes_gait.reference.events import assign_to_feet
 from fes_gait.reference.gait_data import GroundReaction
 from fes_gait.reference.periodic import THESIS_FILTER_TAU, blend_seam, fit_cycle
@@ -183,7 +183,7 @@ def test_gcd_loads_with_duration_from_cadence(vicon_gcd):
 
 def test_gcd_left_leg_is_the_right_half_a_cycle_later(vicon_gcd):
     reference = load_reference(vicon_gcd, stride_time=1.0, rate_hz=1000.0, cycles=2)  # 500 samples per half
-    for joint in ("hip", "knee", "ankle", "toe"):
+    for joint in ("hip", "knee", "ankle"):  # the flat toe follows the absolute foot angle: not symmetric
         right = reference.joint_angles[:, JOINT_INDEX[f"r_{joint}"]]
         left = reference.joint_angles[:, JOINT_INDEX[f"l_{joint}"]]
         np.testing.assert_allclose(left[:1500], right[500:2000], atol=1e-12)
@@ -193,12 +193,10 @@ def test_gcd_left_leg_is_the_right_half_a_cycle_later(vicon_gcd):
     assert reference.events.left_toe_off == pytest.approx(0.15481)
 
 
-def test_gcd_body_follows_pelvis_and_toe_follows_foot(vicon_gcd):
+def test_gcd_body_follows_pelvis(vicon_gcd):
     reference = load_reference(vicon_gcd, stride_time=1.0)
     angles = reference.segment_angles
     np.testing.assert_array_equal(angles[:, SEGMENT_INDEX["body"]], angles[:, SEGMENT_INDEX["pelvis"]])
-    for side in "rl":
-        np.testing.assert_array_equal(angles[:, SEGMENT_INDEX[f"{side}_toe"]], angles[:, SEGMENT_INDEX[f"{side}_foot"]])
     # Pelvis segment angle = -PelvicTilt (thesis 5.3.2), at mid-cycle away from the seam.
     middle = 500  # phase 0.5 exactly
     assert angles[middle, SEGMENT_INDEX["pelvis"]] == pytest.approx(-np.radians(10.858), abs=1e-9)
@@ -389,3 +387,24 @@ def test_ik_without_ground_reactions_cannot_find_heel_strikes(tmp_path):
     lonely.write_bytes(IK.read_bytes())
     with pytest.raises(ReferenceDataError, match="no right heel strikes"):
         load_reference(lonely)
+
+
+def test_gcd_toe_lies_flat_while_the_heel_is_up_and_follows_the_foot_in_swing(vicon_gcd):
+    """No toe angle in the GCD: toe = foot (thesis 5.2.2) except flat on the floor from heel rise to
+    toe off, returning to the foot's line over TOE_RETURN of the cycle (pipeline._with_flat_toes)."""
+    reference = load_reference(vicon_gcd, rate_hz=1000.0, cycles=1)
+    events, phase = reference.events, reference.phase
+    for side in ("r", "l"):
+        foot = reference.segment_angles[:, SEGMENT_INDEX[f"{side}_foot"]]
+        toe = reference.segment_angles[:, SEGMENT_INDEX[f"{side}_toe"]]
+        strike = getattr(events, f"{'right' if side == 'r' else 'left'}_heel_strike")
+        off = getattr(events, f"{'right' if side == 'r' else 'left'}_toe_off")
+        since = np.mod(phase - strike, 1.0)
+        heel_up = (since > STANCE_RAMP) & (since < np.mod(off - strike, 1.0)) & (foot < np.radians(-5.0))
+        assert heel_up.sum() > 50
+        assert np.abs(toe[heel_up]).max() < np.radians(0.6)  # flat, up to the 1 deg corner smoothing
+        assert np.degrees(toe[heel_up] - foot[heel_up]).max() > 40.0  # MTP extension at push-off
+        swing = (np.mod(phase - off, 1.0) > TOE_RETURN) & (since > np.mod(off - strike, 1.0))
+        assert swing.sum() > 100
+        np.testing.assert_allclose(toe[swing], foot[swing], atol=1e-3)
+    assert any("lies flat on the floor" in note for note in reference.assumptions)

@@ -14,10 +14,13 @@ equal length: the sign of the difference, not its size, decides).
 """
 import numpy as np
 
+from fes_gait.model.contact import smooth_step
 from fes_gait.model.joints import JOINT_INDEX, JOINTS, N_JOINTS, SEGMENT_INDEX, segment_angles
 from fes_gait.reference.errors import ReferenceDataError
 from fes_gait.reference.gait_data import LEFT, RIGHT, SIDES, GroundReaction
 
+STANCE_RAMP = 0.04  # cycle fraction over which a foot joins / leaves the support
+TOE_RETURN = 0.12  # cycle fraction after toe off over which an unmeasured toe returns to its foot's line
 CONTACT_THRESHOLD_N = 20.0
 ASSIGNMENT_THRESHOLD_N = 100.0  # thesis 5.2.1
 MIN_CONTACT_S = 0.1
@@ -114,3 +117,52 @@ def assign_to_feet(reactions, kinematics, source, threshold=CONTACT_THRESHOLD_N)
                     moment_point=reaction.moment_point, moment_per_kg=reaction.moment_per_kg,
                 ))
     return feet
+
+
+_smooth_steps = np.vectorize(smooth_step, otypes=[float])
+
+
+def _stance_clock(events, side, phases):
+    """(since heel strike, stance length) of one foot at phases, or None when an event is unknown."""
+    strike, off = getattr(events, f"{side}_heel_strike"), getattr(events, f"{side}_toe_off")
+    if strike is None or off is None:
+        return None
+    return np.mod(np.asarray(phases) - strike, 1.0), np.mod(off - strike, 1.0)
+
+
+def stance_weights(events, phases, ramp=STANCE_RAMP):
+    """(M, 2) share of the right / left foot's contact stiffness: 1 in stance, 0 in swing.
+
+    Stance runs from heel strike to toe off (events as phases, pipeline.GaitEvents); the share
+    rises over `ramp` (a cycle fraction) after heel strike and falls over `ramp` before toe off
+    by the contact model's smooth step, so that the root path has no jump when a foot joins or
+    leaves. A foot whose heel strike or toe off is unknown counts as in stance throughout.
+    """
+    weights = np.ones((len(phases), 2))
+    for foot, side in enumerate(SIDES):
+        clock = _stance_clock(events, side, phases)
+        if clock is not None:
+            since_strike, stance = clock
+            until_off = stance - since_strike
+            weights[:, foot] = np.where(until_off > 0.0, _smooth_steps(since_strike / ramp)
+                                        * _smooth_steps(until_off / ramp), 0.0)
+    return weights
+
+
+def toe_flat_weights(events, phases, ramp=STANCE_RAMP, toe_return=TOE_RETURN):
+    """(M, 2) how fully an unmeasured toe of the right / left foot keeps flat on the floor.
+
+    1 through stance, rising over `ramp` after heel strike (the foot is heel-down then, so the
+    toe is on its line anyway) and, after toe off, falling to 0 over `toe_return`: the toe leaves
+    the floor with the MTP joint extended and returns to the foot's line in early swing. 0 when
+    the foot's events are unknown (then toe = foot, the thesis's rule).
+    """
+    weights = np.zeros((len(phases), 2))
+    for foot, side in enumerate(SIDES):
+        clock = _stance_clock(events, side, phases)
+        if clock is not None:
+            since_strike, stance = clock
+            since_off = since_strike - stance
+            weights[:, foot] = np.where(since_off < 0.0, _smooth_steps(since_strike / ramp),
+                                        _smooth_steps(1.0 - since_off / toe_return))
+    return weights

@@ -14,7 +14,9 @@ Steps (thesis 5.2-5.3, 7.5.2), each recorded in ``Reference.assumptions`` when i
    give the other leg the same joint angles half a cycle later (5.3; exactly 50 %: the
    thesis's shift of 26 of 51 rows comes from counting the repeated 100 % row).
 5. Joint angles -> absolute segment angles by `fes_gait.model.joints.segment_angles`;
-   no toe data: toe = foot; no lumbar data: body = pelvis (5.2.2, 5.3.2).
+   no lumbar data: body = pelvis (5.3.2); no toe data: toe = foot (5.2.2), except that the toe
+   lies flat on the floor while its foot is heel-up in stance and returns to the foot's line
+   over 12 % of the cycle after toe off (`_with_flat_toes`; events.toe_flat_weights).
 6. Velocities and accelerations: exact derivatives of the cycle's Fourier interpolant with
    the zero-lag equivalent of the thesis filter 1/(0.0004 s^2 + 0.04 s + 1) (error model in
    `fes_gait.reference.periodic`); ``filter_tau=0`` for unfiltered derivatives.
@@ -39,9 +41,13 @@ from typing import Mapping, Optional
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from fes_gait.model.joints import JOINT_INDEX, JOINTS, N_JOINTS, SEGMENTS, joint_angles, segment_angles
+from fes_gait.model.joints import (
+    JOINT_INDEX, JOINTS, N_JOINTS, SEGMENT_INDEX, SEGMENTS, joint_angles, segment_angles,
+)
 from fes_gait.reference.errors import ReferenceDataError
-from fes_gait.reference.events import CONTACT_THRESHOLD_N, assign_to_feet, heel_strikes, toe_offs
+from fes_gait.reference.events import (
+    CONTACT_THRESHOLD_N, TOE_RETURN, assign_to_feet, heel_strikes, toe_flat_weights, toe_offs,
+)
 from fes_gait.reference.gait_data import (
     LEFT, PHASE, RIGHT, SIDES, frozen_array,
 )
@@ -57,6 +63,8 @@ MIN_CYCLE_SAMPLES = 12  # 2 replaced + 4 support samples each side of the seam
 MASS_GRID = 4096  # phases at which the mean vertical force is integrated
 PELVIS_MEASURED = "measured"
 PELVIS_ASSUMED = "assumed"
+TOE_RULE_SAMPLES = 512  # phases at which the flat-toe rule is applied and the segment cycle refitted
+TOE_SMOOTHING = np.radians(1.0)  # rad, corner width of the flat-toe rule's max(-foot angle, 0)
 
 
 @dataclass(frozen=True, eq=False)  # arrays: identity equality
@@ -162,7 +170,9 @@ def build_reference(data, *, cycles=3, rate_hz=1000.0, leg="both", cycle=0, stri
     source_side, mirrored = _source_legs(data, leg, notes)
     clock = _cycle_clock(data, feet, source_side if mirrored else RIGHT, cycle, stride_time, contact_threshold)
 
-    segments = fit_cycle(_segment_samples(data, clock, source_side, mirrored, blend, notes), clock.period)
+    events = _events(data, feet, clock, source_side, mirrored, contact_threshold)
+    samples, toes_from_foot = _segment_samples(data, clock, source_side, mirrored, blend, notes)
+    segments = _with_flat_toes(fit_cycle(samples, clock.period), events, toes_from_foot)
     count = int(np.ceil(cycles * clock.period * rate_hz - 1e-9))
     t = np.arange(count) / rate_hz
     phase = np.mod(t / clock.period, 1.0)
@@ -197,7 +207,7 @@ def build_reference(data, *, cycles=3, rate_hz=1000.0, leg="both", cycle=0, stri
         pelvis_position=position, pelvis_velocity=velocity, pelvis_acceleration=acceleration,
         pelvis_motion=pelvis_motion, ground_reactions=reactions, joint_moments=moments,
         joint_moment_sd=moment_sd, mass=mass, height=float(height), stride_length=data.stride_length,
-        events=_events(data, feet, clock, source_side, mirrored, contact_threshold), assumptions=tuple(notes),
+        events=events, assumptions=tuple(notes),
     )
 
 
@@ -395,6 +405,7 @@ def _segment_samples(data, clock, source_side, mirrored, blend, notes):
         joint_samples[:, JOINT_INDEX["lumbar"]] = trunk_samples[:, 1]
     else:
         notes.append("no lumbar angle: body = pelvis (thesis 5.3.2)")
+    toes_from_foot = []
     for side in SIDES:
         read_side, later = (source_side, 0.0 if side == source_side else 0.5) if mirrored else (side, 0.0)
         names = [f"{read_side[0]}_{joint}" for joint in LEG_JOINTS if f"{read_side[0]}_{joint}" in kinematics.values]
@@ -402,8 +413,31 @@ def _segment_samples(data, clock, source_side, mirrored, blend, notes):
         for column, name in enumerate(names):
             joint_samples[:, JOINT_INDEX[f"{side[0]}{name[1:]}"]] = samples[:, column]
         if f"{read_side[0]}_toe" not in kinematics.values:
-            notes.append(f"no {side} toe angle: {side} toe = {side} foot (thesis 5.2.2)")
-    return segment_angles(pelvis, joint_samples)
+            toes_from_foot.append(side)
+            notes.append(f"no {side} toe angle: {side} toe = {side} foot (thesis 5.2.2), except that it lies "
+                         "flat on the floor while the heel is up in stance and returns to the foot's line over "
+                         f"{100 * TOE_RETURN:g} % of the cycle after toe off")
+    return segment_angles(pelvis, joint_samples), toes_from_foot
+
+
+def _with_flat_toes(segments, events, sides):
+    """The segment cycle with each unmeasured toe (sides) kept flat on the floor while its foot is
+    heel-up (toe = foot + w smooth_positive(-foot), w = events.toe_flat_weights): with toe = foot
+    alone, push-off drives the toe through the floor, which then holds it (docs/reference.md)."""
+    if not sides:
+        return segments
+    phases = np.arange(TOE_RULE_SAMPLES) / TOE_RULE_SAMPLES
+    (angles,) = segments.evaluate(phases)
+    weights = toe_flat_weights(events, phases)
+    for side in sides:
+        foot, toe = SEGMENT_INDEX[f"{side[0]}_foot"], SEGMENT_INDEX[f"{side[0]}_toe"]
+        angles[:, toe] = angles[:, foot] + weights[:, SIDES.index(side)] * smooth_positive(-angles[:, foot])
+    return fit_cycle(angles, segments.period)
+
+
+def smooth_positive(x, width=TOE_SMOOTHING):
+    """max(x, 0) with its corner rounded over about `width` (infinitely differentiable)."""
+    return 0.5 * (x + np.sqrt(x * x + width * width))
 
 
 def _periodic_values(clock, base, values, own_phase):
