@@ -4,13 +4,14 @@ import pytest
 
 from conftest import SUBJECT01_IK
 from fes_gait.model import contact, skeleton
-from fes_gait.model.joints import N_SEGMENTS, ROOT_DOFS
+from fes_gait.model.joints import N_SEGMENTS, ROOT_DOFS, SEGMENT_INDEX
 from fes_gait.model.params import load_skeleton_model, scale_skeleton_model
 from fes_gait.reference import load_reference
 from fes_gait.reference.coordinates import (
-    ROOT_FROM_FLOOR, ROOT_FROM_PELVIS, delp_pelvis_origin, pelvis_origin_from_root, reference_coordinates,
-    root_from_pelvis_origin, stance_weights, static_root_heights,
+    CLEARANCE, ROOT_FROM_FLOOR, ROOT_FROM_PELVIS, delp_pelvis_origin, pelvis_origin_from_root, reference_coordinates,
+    root_from_pelvis_origin, static_root_heights,
 )
+from fes_gait.reference.events import stance_weights
 
 MODEL = load_skeleton_model()
 
@@ -133,3 +134,28 @@ def test_bad_options(subject01):
         reference_coordinates(subject01, MODEL, cycle_samples=3)
     with pytest.raises(ValueError, match="filter_tau"):
         reference_coordinates(subject01, MODEL, filter_tau=-1.0)
+
+
+def test_gcd_feet_carry_their_share_and_clear_the_floor_in_swing(gcd):
+    """The floor rule's leg lifts (coordinates module docstring): a swinging foot's springs stay clear
+    of the floor, only thighs and shanks change (hip and knee flexion), and the contact loads along
+    the result carry the body weight in single support."""
+    reference, coordinates = gcd
+    law = MODEL.contact
+    every = slice(None, None, 5)
+    shares = stance_weights(reference.events, reference.phase[every])
+    heights = np.array([contact.element_positions(MODEL, q)[:, 1] for q in coordinates.q[every]])
+    compression = law.floor_height + law.rest_length - heights
+    for foot in (0, 1):
+        swing = shares[:, foot] == 0.0
+        assert swing.sum() > 80
+        assert compression[swing][:, law.element_feet == foot].max() < -0.5 * CLEARANCE
+    changed = np.flatnonzero(np.abs(coordinates.adaptation).max(axis=0) > 0.0)
+    assert set(changed) == {SEGMENT_INDEX[name] for name in ("r_thigh", "r_shank", "l_thigh", "l_shank")}
+    assert 1.0 < np.degrees(np.abs(coordinates.adaptation).max()) < 15.0
+    assert any(note.startswith("feet lifted") for note in coordinates.notes)
+    events = reference.events
+    single = (reference.phase > events.left_toe_off + 0.05) & (reference.phase < events.left_heel_strike - 0.05)
+    carried = coordinates.contact_loads[single][:, :2, 1].sum(axis=1)  # right foot and toe
+    np.testing.assert_allclose(carried, MODEL.total_mass * 9.81, rtol=0.05)
+    assert np.all(coordinates.contact_loads[single][:, 2:, :] == 0.0)  # the left foot is in the air

@@ -2,7 +2,7 @@
 
 `reference_coordinates(reference, skeleton_model)` returns a `CoordinateTrajectory`: q, q', q''
 (N, 12) in joints.COORDINATES order at the reference's sample times. The ten segment angles and
-their derivatives are the reference's own. The root, q[0:2] = the upper-body (Body) centre of
+their derivatives are the reference's own, but for the floor rule's leg lifts below. The root, q[0:2] = the upper-body (Body) centre of
 mass, needs the skeleton geometry and comes from one of two rules (`root_source`):
 
 * "pelvis" (the reference has a measured pelvis translation, OpenSim pelvis_tx/ty): that is the
@@ -18,8 +18,8 @@ mass, needs the skeleton geometry and comes from one of two rules (`root_source`
   Only the feet in stance (reference.events: heel strike to toe off) count: with sagittal angles
   alone the swing toe passes below the stance sole in mid swing (no pelvic obliquity or hip
   hiking in a 2-D model), and it must not carry the body. A foot's springs join over 4 % of the
-  cycle after its heel strike and leave over 4 % before its toe off (`stance_weights`), so the
-  root path does not jump at the events.
+  cycle after its heel strike and leave over 4 % before its toe off, so the
+  root path does not jump at the events (`events.stance_weights`).
   Vertical: per sample the root height at which the static spring forces k x of the stance
   feet's contact elements carry the body weight m |g| (the lowest elements touch the floor first and sink by
   the static penetration; when more elements are level they share the load). Solved exactly:
@@ -30,6 +30,14 @@ mass, needs the skeleton geometry and comes from one of two rules (`root_source`
   forward position is the integral of that velocity; its mean over a cycle is the walking
   speed, reported beside stride length / stride time when the data has a stride length.
 
+  Swing clearance and load shares: the stance shares are then made geometry. With the thesis's
+  springs (22.6 mm reach, about 29 mm static sink) sagittal angles alone put the swing foot up
+  to 36 mm into their reach; so each foot is lifted until its own springs carry just its share
+  (in swing: until it clears them by CLEARANCE), by the smallest hip and knee flexion that
+  raises its ankle that far (`_leg_lifts`, smoothed over LIFT_SMOOTHING of the cycle), and the
+  root is solved again on the plain springs. The trajectory's `adaptation` holds these segment
+  angle changes; its notes say how large they are.
+
 Both rules sample one cycle at `cycle_samples` uniform phases (the reference is periodic), take
 the periodic part (the root x minus mean speed x t), and go through periodic.fit_cycle; q, q',
 q'' of the root are then values and derivatives of that one Fourier series, with the same
@@ -37,13 +45,18 @@ zero-lag derivative filter as the segment angles (`filter_tau`: pass what load_r
 the default is the pipeline's). The element velocities of the no-slide rule are exact (tau = 0)
 derivatives of the element positions. The floor rule's weights switch on and off as elements
 touch down, so the root path has slope changes; the filter damps the high harmonics these give.
+
+`contact_loads`: the Gilchrist & Winter law evaluated along the result (q, q') on the subject's
+model, per contact segment (contact.contact_segment_loads), for either rule: what a controller
+takes as the ground load when the plant runs the contact model (fes_gait.control.loop).
 """
 from dataclasses import dataclass
 
 import numpy as np
 
 from fes_gait.model import contact, skeleton
-from fes_gait.model.joints import JOINT_INDEX, N_COORDINATES, ROOT_DOFS
+from fes_gait.model.joints import JOINT_INDEX, N_COORDINATES, N_SEGMENTS, ROOT_DOFS, SEGMENT_INDEX
+from fes_gait.reference.events import stance_weights
 from fes_gait.reference.gait_data import frozen_array
 from fes_gait.reference.periodic import THESIS_FILTER_TAU, FourierCycle, fit_cycle
 from fes_gait.reference.pipeline import PELVIS_MEASURED, sample_at
@@ -53,7 +66,10 @@ ROOT_FROM_FLOOR = "floor_contact"
 DELP_HIP_IN_DELP_PELVIS = np.array([-0.0707, -0.0661])  # m, gait2392 hip_r in the pelvis frame
 THESIS_HIP_LENGTH = 0.131  # m, |hip vector| of the thesis model: Delp's offsets scale with it
 DEFAULT_CYCLE_SAMPLES = 256
-STANCE_RAMP = 0.04  # cycle fraction over which a foot joins / leaves the support
+CLEARANCE = 0.003  # m, how far a swinging foot's springs stay above the floor
+LIFT_ITERATIONS = 3  # Gauss-Newton steps of the hip-knee lift (the error falls quadratically)
+LIFT_SMOOTHING = 0.025  # cycle fraction over which the lifts are smoothed (kinks would ring in q'')
+MIN_LIFT_GRADIENT = 0.05  # m, floor of the ankle height's gradient norm: a straight vertical leg cannot lift
 
 
 @dataclass(frozen=True, eq=False)  # arrays: identity equality
@@ -68,6 +84,8 @@ class CoordinateTrajectory:
     forward_speed: float  # m/s, mean root_x velocity over a cycle
     data_speed: object  # m/s, stride length / stride time, or None when the data has no stride length
     notes: tuple
+    contact_loads: np.ndarray  # (N, 4, 3) the contact model's load on contact.CONTACT_SEGMENTS along q, qd
+    adaptation: np.ndarray  # (N, 10) segment angles minus the reference's (the floor rule's leg lifts) [rad]
 
 
 def delp_pelvis_origin(skeleton_model):
@@ -105,7 +123,7 @@ def _root_from_pelvis(reference, model, count):
 
 
 def static_root_heights(element_heights, stiffnesses, weight, support_height):
-    """Root heights (M,) at which vertical springs carry `weight` (water filling, exact).
+    """Root heights (M,) at which vertical springs carry `weight` (scalar or (M,); water filling, exact).
 
     element_heights (M, n): attachment heights relative to the root; stiffnesses (M, n) >= 0. An
     element pushes k (support_height - root - height) when that is positive. The total force is
@@ -116,37 +134,28 @@ def static_root_heights(element_heights, stiffnesses, weight, support_height):
     heights = np.take_along_axis(element_heights, order, axis=1)
     k = np.take_along_axis(np.broadcast_to(stiffnesses, element_heights.shape), order, axis=1)
     k_sum = np.cumsum(k, axis=1)
+    load = np.asarray(weight, dtype=float)
+    load = load[:, None] if load.ndim else load
     with np.errstate(divide="ignore", invalid="ignore"):
-        candidates = support_height - (weight + np.cumsum(k * heights, axis=1)) / k_sum
+        candidates = support_height - (load + np.cumsum(k * heights, axis=1)) / k_sum
     return np.where(k_sum > 0.0, candidates, -np.inf).max(axis=1)
-
-
-def stance_weights(events, phases, ramp=STANCE_RAMP):
-    """(M, 2) share of the right / left foot's contact stiffness: 1 in stance, 0 in swing.
-
-    Stance runs from heel strike to toe off (reference.events); the share rises over `ramp` (a
-    cycle fraction) after heel strike and falls over `ramp` before toe off by the contact
-    model's smooth step, so that the root path has no jump when a foot joins or leaves. A foot
-    whose heel strike or toe off is unknown counts as in stance throughout.
-    """
-    step = np.vectorize(contact.smooth_step, otypes=[float])
-    weights = np.ones((len(phases), 2))
-    for foot, side in enumerate(("right", "left")):
-        strike, off = getattr(events, f"{side}_heel_strike"), getattr(events, f"{side}_toe_off")
-        if strike is not None and off is not None:
-            since_strike = np.mod(phases - strike, 1.0)
-            until_off = np.mod(off - strike, 1.0) - since_strike
-            weights[:, foot] = np.where(until_off > 0.0, step(since_strike / ramp) * step(until_off / ramp), 0.0)
-    return weights
 
 
 def _root_from_floor(reference, model, count):
     phases, _, poses = _cycle_poses(reference, count)
     law = model.contact
-    elements = np.array([contact.element_positions(model, pose) for pose in poses])  # (M, 18, 2), root at 0
     weight = -model.total_mass * float(model.gravity[1])
     support = law.floor_height + law.rest_length
-    stiffness = law.stiffness * stance_weights(reference.events, phases)[:, law.element_feet]  # (M, 18)
+    shares = stance_weights(reference.events, phases)
+    notes = []
+    changes = np.zeros((count, N_SEGMENTS))
+    if weight > 0.0:  # shares become geometry: each foot carries its share on the plain springs
+        changes, lifts = _leg_lifts(model, poses, shares, weight, support)
+        poses[:, ROOT_DOFS:] += changes
+        shares = np.ones_like(shares)
+        notes.append(_lift_note(lifts, changes))
+    elements = np.array([contact.element_positions(model, pose) for pose in poses])  # (M, 18, 2), root at 0
+    stiffness = law.stiffness * shares[:, law.element_feet]  # (M, 18)
     heights = elements[..., 1]
     root_y = static_root_heights(heights, stiffness, max(weight, 0.0), support)
     loads = stiffness * np.maximum(support - root_y[:, None] - heights, 0.0)
@@ -159,13 +168,74 @@ def _root_from_floor(reference, model, count):
     velocity_cycle = fit_cycle(root_vx[:, None] - speed, reference.stride_time)
     root_x = _integrated(velocity_cycle).evaluate(phases)[0][:, 0]
     root_x += speed * phases * reference.stride_time - root_x[0]  # x = 0 at the first frame
-    notes = [f"root from floor contact: static spring forces carry {weight:.1f} N; "
-             f"the loaded elements' load-weighted horizontal velocity is zero; mean speed {speed:.3f} m/s"]
+    notes.insert(0, f"root from floor contact: static spring forces carry {weight:.1f} N; "
+                 f"the loaded elements' load-weighted horizontal velocity is zero; mean speed {speed:.3f} m/s")
     if reference.stride_length is not None:
         data_speed = reference.stride_length / reference.stride_time
         notes.append(f"stride length / stride time = {data_speed:.3f} m/s "
                      f"(model walks {100.0 * (speed / data_speed - 1.0):+.1f} %)")
-    return phases, np.column_stack([root_x, root_y]), speed, notes
+    return phases, np.column_stack([root_x, root_y]), speed, notes, changes
+
+
+def _leg_lifts(model, poses, shares, weight, support):
+    """Thigh and shank angle changes (M, 10) that lift each foot until its plain springs carry just
+    its share of the weight, and the lifts (M, 2) [m] (module docstring, "swing clearance").
+
+    With the root where the share-weighted springs carry the weight (`static_root_heights`), foot f
+    would carry L_f = share_f k sum(x)+ of its compressions x. Its lift l solves k sum(x - l)+ = L_f
+    (water filling again: l = the deepest compression in swing), plus CLEARANCE (1 - share) so that
+    a swinging foot stays clear. Hip and knee realise it by the smallest change of the thigh and
+    shank angles that raises the ankle by l with the foot's orientation kept (Gauss-Newton on the
+    ankle height, whose gradient is the x extents of the thigh and shank).
+    """
+    law = model.contact
+    elements = np.array([contact.element_positions(model, pose) for pose in poses])[..., 1]  # root at 0
+    root_y = static_root_heights(elements, law.stiffness * shares[:, law.element_feet], weight, support)
+    compression = support - root_y[:, None] - elements
+    changes = np.zeros((len(poses), N_SEGMENTS))
+    lifts = np.zeros((len(poses), 2))
+    for foot, side in enumerate("rl"):
+        on = law.element_feet == foot
+        carried = shares[:, foot] * np.maximum(compression[:, on], 0.0).sum(axis=1)
+        level = static_root_heights(-compression[:, on], np.ones(on.sum()), carried, 0.0)
+        lifts[:, foot] = smooth_upper_envelope(np.maximum(level + CLEARANCE * (1.0 - shares[:, foot]), 0.0),
+                                               LIFT_SMOOTHING)
+        thigh, shank = SEGMENT_INDEX[f"{side}_thigh"], SEGMENT_INDEX[f"{side}_shank"]
+        hip, knee, ankle = (JOINT_INDEX[f"{side}_{joint}"] for joint in ("hip", "knee", "ankle"))
+        start = np.array([skeleton.joint_positions(model, pose)[ankle, 1] for pose in poses])
+        for _ in range(LIFT_ITERATIONS):
+            posed = poses.copy()
+            posed[:, ROOT_DOFS:] += changes
+            joints = np.array([skeleton.joint_positions(model, pose) for pose in posed])
+            gradient = np.column_stack([joints[:, knee, 0] - joints[:, hip, 0], joints[:, ankle, 0] - joints[:, knee, 0]])
+            short = lifts[:, foot] - (joints[:, ankle, 1] - start)
+            step = gradient * (short / np.maximum((gradient ** 2).sum(axis=1), MIN_LIFT_GRADIENT ** 2))[:, None]
+            changes[:, thigh] += step[:, 0]
+            changes[:, shank] += step[:, 1]
+    return changes, lifts
+
+
+def smooth_upper_envelope(values, fraction):
+    """A smooth periodic curve >= values (M,) of one cycle: the running maximum over +-fraction of the
+    cycle, then a Hann-window mean of the same width (each window holds the point's own maximum)."""
+    half = max(1, int(round(fraction * len(values))))
+    offsets = np.arange(-half, half + 1)
+    windows = (np.arange(len(values))[:, None] + offsets) % len(values)
+    peaks = values[windows].max(axis=1)
+    kernel = np.hanning(2 * half + 3)[1:-1]
+    return peaks[windows] @ (kernel / kernel.sum())
+
+
+def _lift_note(lifts, changes):
+    parts = []
+    for foot, side in enumerate(("right", "left")):
+        s = side[0]
+        knee = np.degrees(changes[:, SEGMENT_INDEX[f"{s}_thigh"]] - changes[:, SEGMENT_INDEX[f"{s}_shank"]])
+        hip = np.degrees(changes[:, SEGMENT_INDEX[f"{s}_thigh"]])  # the pelvis is not changed
+        parts.append(f"{side} foot up to {1000.0 * lifts[:, foot].max():.1f} mm (hip flexion {hip.min():+.1f} to "
+                     f"{hip.max():+.1f} deg, knee flexion {knee.min():+.1f} to {knee.max():+.1f} deg)")
+    return ("feet lifted by hip and knee flexion so that each carries its stance share on the contact springs and "
+            f"clears the floor by {1000.0 * CLEARANCE:g} mm in swing: " + "; ".join(parts))
 
 
 def _integrated(cycle):
@@ -187,24 +257,27 @@ def reference_coordinates(reference, skeleton_model, *, filter_tau=THESIS_FILTER
     if reference.pelvis_motion == PELVIS_MEASURED:
         source, (phases, root, speed, notes) = ROOT_FROM_PELVIS, _root_from_pelvis(
             reference, skeleton_model, cycle_samples)
+        changes = np.zeros((len(phases), N_SEGMENTS))
     else:
-        source, (phases, root, speed, notes) = ROOT_FROM_FLOOR, _root_from_floor(
+        source, (phases, root, speed, notes, changes) = ROOT_FROM_FLOOR, _root_from_floor(
             reference, skeleton_model, cycle_samples)
     periodic = root - np.column_stack([speed * phases * reference.stride_time, np.zeros_like(phases)])
-    position, velocity, acceleration = fit_cycle(periodic, reference.stride_time).evaluate(
+    position, velocity, acceleration = fit_cycle(np.column_stack([periodic, changes]), reference.stride_time).evaluate(
         reference.phase, orders=(0, 1, 2), tau=filter_tau)
     position[:, 0] += speed * reference.t
     velocity[:, 0] += speed
-    q = np.column_stack([position, reference.segment_angles])
-    qd = np.column_stack([velocity, reference.segment_velocities])
-    qdd = np.column_stack([acceleration, reference.segment_accelerations])
+    q = position + np.column_stack([np.zeros((len(reference.t), ROOT_DOFS)), reference.segment_angles])
+    qd = velocity + np.column_stack([np.zeros((len(reference.t), ROOT_DOFS)), reference.segment_velocities])
+    qdd = acceleration + np.column_stack([np.zeros((len(reference.t), ROOT_DOFS)), reference.segment_accelerations])
     data_speed = None if reference.stride_length is None else reference.stride_length / reference.stride_time
+    loads = np.array([contact.contact_segment_loads(skeleton_model, *state) for state in zip(q, qd)])
     return CoordinateTrajectory(
         t=reference.t, q=frozen_array(q), qd=frozen_array(qd), qdd=frozen_array(qdd), root_source=source,
-        forward_speed=speed, data_speed=data_speed, notes=tuple(notes))
+        forward_speed=speed, data_speed=data_speed, notes=tuple(notes), contact_loads=frozen_array(loads),
+        adaptation=frozen_array(q[:, ROOT_DOFS:] - reference.segment_angles))
 
 
 __all__ = [
     "CoordinateTrajectory", "ROOT_FROM_FLOOR", "ROOT_FROM_PELVIS", "delp_pelvis_origin", "pelvis_origin_from_root",
-    "reference_coordinates", "root_from_pelvis_origin", "stance_weights", "static_root_heights",
+    "reference_coordinates", "root_from_pelvis_origin", "static_root_heights",
 ]
