@@ -23,3 +23,7 @@ sliding_mode_node:
     # (thesis 7.3.1: not; the plant's damping and ligaments are then a disturbance).
     passive_damping: false
     passive_ligaments: false
+    # The ground load of the inverse dynamics when the plant runs its contact model (ground model):
+    # predicted = the contact model's loads along the reference, which the reference stream carries;
+    # sensed = the plant's reported per-foot reactions, like force plates (docs/control.md section 4).
+    contact_loads: predicted

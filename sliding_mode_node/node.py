@@ -68,9 +68,12 @@ class SlidingModeNode(Node):
         if message.foot_names:
             grf = (list(message.foot_names), message.grf_force_x, message.grf_force_y, message.grf_cop_x,
                    message.grf_free_moment)
+        contact_loads = (list(message.contact_segment_names), message.contact_force_x, message.contact_force_y,
+                         message.contact_moment)
         try:
             self.controller.take_reference(nanoseconds_from_stamp(message.header.stamp), message.coordinate_names,
-                                           message.position, message.velocity, message.acceleration, grf)
+                                           message.position, message.velocity, message.acceleration, grf,
+                                           contact_loads)
         except StreamInputError as error:
             self._reject("/gait/reference", error)
             return

@@ -1,9 +1,9 @@
 """Tracking real gait through the library loop (`track`): subject01 and vicon_normal.gcd, 2 cycles.
 
 subject01 (OpenSim IK + GRF): measured ground reactions, the thesis's moment-analysis plant.
-vicon_normal.gcd (no ground reactions): the contact model, passive structures off. Equal models
-and a controller model with masses and lengths 20 % too large (config/controller_mismatch.yaml).
-Each run takes about 1-2 s here.
+vicon_normal.gcd (no ground reactions): the contact model, passive structures off, the controller
+taking the contact model's loads along the reference. Equal models and a controller model with
+masses and lengths 20 % too large (config/controller_mismatch.yaml). Each run takes 2-3 s here.
 """
 import numpy as np
 import pytest
@@ -20,6 +20,7 @@ MISMATCH = config_file("controller_mismatch.yaml")
 VICON = SHARED / "data" / "vicon_normal.gcd"
 PROXIMAL_SEGMENTS = ("body", "pelvis", "r_thigh", "l_thigh", "r_shank", "l_shank")
 PROXIMAL_JOINTS = ("lumbar", "r_hip", "l_hip", "r_knee", "l_knee")
+FEET, ANKLES = ("r_foot", "l_foot"), ("r_ankle", "l_ankle")
 
 
 def largest(metrics, segments=None, joints=None):
@@ -76,22 +77,46 @@ def test_subject01_right_stance_moments_agree_with_opensim(subject01_equal):
 
 
 def test_gcd_with_the_contact_model(vicon):
-    """Proximal segments within 0.25 deg, feet within 1 deg; the toes are reported, not bounded:
-    the GCD has no toe angle (toe = foot) and the floor holds the toe flat (docs/control.md)."""
+    """The thesis's sign law: every segment but the toes within 0.25 deg (measured 0.06), the toes
+    within 0.5 deg (0.39): its chatter, through the springs' damping, moves the 10 g toes when
+    they leave the floor (docs/control.md section 9)."""
     result = track(vicon, cycles=2, ground="model", plant_params=MOMENT_ANALYSIS_PLANT_FILE)
     metrics = tracking_metrics(result)
     assert metrics["ground"] == "model" and metrics["reference"]["root_source"] == "floor_contact"
-    assert largest(metrics, PROXIMAL_SEGMENTS, PROXIMAL_JOINTS) < 0.25
-    assert largest(metrics, ("r_foot", "l_foot"), ("r_ankle", "l_ankle")) < 1.0
+    assert metrics["parameters"]["controller"]["contact_loads"] == "predicted"
+    assert largest(metrics, PROXIMAL_SEGMENTS + FEET, PROXIMAL_JOINTS + ANKLES) < 0.25
+    assert largest(metrics) < 0.5
     assert metrics["moment_comparison"] is not None  # the GCD's moments (per kg, with SDs)
     assert set(metrics["moment_comparison"]["r_hip"]) == {
         "moment_rms_diff_Nm_per_kg", "moment_within_1sd_pct", "moment_within_2sd_pct"}
 
 
+def test_gcd_with_a_boundary_layer_tracks_within_a_quarter_degree(vicon):
+    """config/controller_boundary_layer.yaml: the same law with sat(s / 1.0) instead of sgn(s)."""
+    result = track(vicon, cycles=2, ground="model", plant_params=MOMENT_ANALYSIS_PLANT_FILE,
+                   controller_params=config_file("controller_boundary_layer.yaml"))
+    assert largest(tracking_metrics(result)) < 0.25
+
+
 def test_gcd_mismatched_controller_with_the_contact_model(vicon):
-    """Hips, thighs, pelvis and trunk stay within 2 deg; knees, feet and toes do not (docs/control.md)."""
+    """Everything but the toes within 2 deg (measured: ankles 0.86, the rest 0.2); the toes 2.3 deg,
+    bounded at 3: with the wrong model the feet lag at push-off, so the toes leave the floor a few
+    ms late (docs/control.md section 9)."""
     result = track(vicon, cycles=2, ground="model", plant_params=MOMENT_ANALYSIS_PLANT_FILE,
                    controller_params=MISMATCH)
     metrics = tracking_metrics(result)
-    assert largest(metrics, ("body", "pelvis", "r_thigh", "l_thigh"), ("lumbar", "r_hip", "l_hip")) < 2.0
-    assert np.isfinite(metrics["max_abs_error_deg"])
+    assert largest(metrics, PROXIMAL_SEGMENTS + FEET, PROXIMAL_JOINTS + ANKLES) < 2.0
+    assert largest(metrics) < 3.0
+
+
+def test_gcd_with_sensed_contact_loads_loses_the_toes(vicon, tmp_path):
+    """contact_loads 'sensed' (the plant's per-foot reactions at the ankles, like force plates): the toes'
+    floor load is then unknown and acts on them unopposed, as the module docstring of loop says."""
+    sensed = tmp_path / "controller_sensed.yaml"
+    sensed.write_text(config_file("controller.yaml").read_text().replace("contact_loads: predicted",
+                                                                         "contact_loads: sensed"))
+    result = track(vicon, cycles=2, ground="model", plant_params=MOMENT_ANALYSIS_PLANT_FILE, controller_params=sensed)
+    metrics = tracking_metrics(result)
+    assert metrics["parameters"]["controller"]["contact_loads"] == "sensed"
+    assert largest(metrics, ("r_toe", "l_toe"), ("r_toe", "l_toe")) > 10.0
+    assert largest(metrics, PROXIMAL_SEGMENTS, PROXIMAL_JOINTS) < 0.5

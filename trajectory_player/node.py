@@ -15,6 +15,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from fes_gait.model.contact import CONTACT_SEGMENTS
 from fes_gait.reference import ReferenceDataError
 from fes_gait.reference.stream import DEFAULT_FILTER_TAU, ReferenceStream, load_stream
 from fes_gait_interfaces.msg import GaitReference, ReferenceSummary
@@ -103,6 +104,11 @@ class TrajectoryPlayer(Node):
                 message.grf_force_y = stream.grf_force_y[k].tolist()
                 message.grf_cop_x = stream.grf_cop_x[k].tolist()
                 message.grf_free_moment = stream.grf_free_moment[k].tolist()
+            if stream.contact_loads is not None:
+                message.contact_segment_names = list(CONTACT_SEGMENTS)
+                message.contact_force_x = stream.contact_loads[k, :, 0].tolist()
+                message.contact_force_y = stream.contact_loads[k, :, 1].tolist()
+                message.contact_moment = stream.contact_loads[k, :, 2].tolist()
             message.gait_phase = float(stream.phase[k])
             message.cycle_index = int(stream.cycle_index[k])
             self.reference_pub.publish(message)

@@ -25,7 +25,7 @@ import pathlib
 import numpy as np
 import yaml
 
-from fes_gait.control.controller import ControllerModel
+from fes_gait.control.controller import CONTACT_LOAD_SOURCES, ControllerModel
 from fes_gait.control.sliding_mode import SWITCHING_FUNCTIONS, SlidingModeGains
 from fes_gait.model import params
 from fes_gait.model.joints import JOINTS, N_JOINTS
@@ -43,6 +43,7 @@ CONTROLLER_DEFAULTS = {
     "model_params": "", "mass": 0.0, "height": 0.0, "mass_factor": 1.0, "length_factor": 1.0,
     "lam": 200.0, "rho": 200.0, "phi": 100.0, "switching": "sign", "boundary_layer": 0.05, "rate_hz": 1000.0,
     "moment_limit_joints": [""], "moment_limits": [0.0], "passive_damping": False, "passive_ligaments": False,
+    "contact_loads": "predicted",
 }
 CONTROLLER_NODE_ONLY_KEYS = {"use_sim_time", "ground"}  # sliding_mode_node's ROS-side parameters
 PLANT_KEYS = ({f.name for f in dataclasses.fields(PlantOptions)}
@@ -95,6 +96,13 @@ def _flag(path, values, name):
     if not isinstance(values[name], bool):
         raise ParameterFileError(f"{path}: parameter '{name}': expected true or false, got {values[name]!r}")
     return values[name]
+
+
+def _contact_loads(path, values):
+    if values["contact_loads"] not in CONTACT_LOAD_SOURCES:
+        raise ParameterFileError(f"{path}: parameter 'contact_loads': one of {CONTACT_LOAD_SOURCES}, "
+                                 f"got {values['contact_loads']!r}")
+    return values["contact_loads"]
 
 
 def _moment_limits(path, values):
@@ -151,7 +159,7 @@ def controller_from_parameters(values, source, *, subject_mass=None, subject_hei
         skeleton=model, gains=gains, moment_limits=_moment_limits(path, values),
         period=1.0 / _number(path, values, "rate_hz", positive=True),
         passive_damping=_flag(path, values, "passive_damping"),
-        passive_ligaments=_flag(path, values, "passive_ligaments"))
+        passive_ligaments=_flag(path, values, "passive_ligaments"), contact_loads=_contact_loads(path, values))
 
 
 def load_plant_options(path=None):
@@ -178,4 +186,5 @@ def controller_parameters(controller):
         "moment_limits_Nm": {joint: float(limit) for joint, limit in zip(JOINTS, controller.moment_limits)
                              if np.isfinite(limit)},
         "passive_damping": controller.passive_damping, "passive_ligaments": controller.passive_ligaments,
+        "contact_loads": controller.contact_loads,
     }

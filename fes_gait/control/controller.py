@@ -8,8 +8,9 @@
    parameter file and scaling: plant-model mismatch is an input) turns them into 12 generalised
    forces, with the known external forces subtracted: ground reactions (measured ones from the
    reference, thesis 7.3.1, or the plant's reported contact forces, like force plates) enter
-   through contact.measured_ground_reaction_forces, and any other known forces (test C5) as
-   generalised forces;
+   through contact.measured_ground_reaction_forces, the contact model's loads along the
+   reference through contact.segment_load_forces (fes_gait.control.loop chooses), and any other
+   known forces (test C5) as generalised forces;
 3. joints.joint_moments_and_residuals splits them into the 9 joint moments and 3 residuals on the
    root (Fx, Fy at the upper-body centre of mass, Mz on the upper body), as OpenSim reports them;
 4. per-joint moment limits (weak muscles, thesis 10.2) clip the joint moments; the output says
@@ -41,6 +42,9 @@ from fes_gait.model.joints import (
 from fes_gait.model.params import SkeletonModel
 
 DEFAULT_CONTROL_PERIOD = 0.001  # s: 1 kHz, the thesis's controller rate in our loop
+PREDICTED = "predicted"  # the contact model's loads along the reference (the reference stream carries them)
+SENSED = "sensed"  # the plant's reported per-foot reactions, like force plates
+CONTACT_LOAD_SOURCES = (PREDICTED, SENSED)
 
 
 def _limits(values):
@@ -61,20 +65,25 @@ class ControllerModel:
     period: float = DEFAULT_CONTROL_PERIOD  # s, used by the super-twisting integral only
     passive_damping: bool = False  # subtract the own model's joint damping (thesis: no)
     passive_ligaments: bool = False  # subtract the own model's ligament moments (thesis: no)
+    contact_loads: str = PREDICTED  # on the contact model: its loads along the reference, or the plant's
 
     def __post_init__(self):
         object.__setattr__(self, "moment_limits", _limits(self.moment_limits))
+        if self.contact_loads not in CONTACT_LOAD_SOURCES:
+            raise ValueError(f"contact_loads must be one of {CONTACT_LOAD_SOURCES}, got {self.contact_loads!r}")
         if not (np.isfinite(self.period) and self.period > 0):
             raise ValueError(f"controller period must be positive, got {self.period!r}")
 
 
 @dataclass(frozen=True, eq=False)
 class TrackingTarget:
-    """Reference q, q', q'' (12,) at one instant (joints.COORDINATES order)."""
+    """Reference q, q', q'' (12,) at one instant (joints.COORDINATES order) and the contact model's
+    loads along it (4, 3) on contact.CONTACT_SEGMENTS, or None when not given."""
 
     q: np.ndarray
     qd: np.ndarray
     qdd: np.ndarray
+    contact_loads: np.ndarray = None
 
 
 @dataclass(frozen=True, eq=False)

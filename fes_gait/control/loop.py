@@ -9,10 +9,14 @@ from the trajectory's first frame (q, q' at t = 0). Ground:
   at every plant step interpolated between the reference's samples (as the plant session's
   buffer does), and so does the controller's inverse dynamics at each control instant (thesis
   7.3.1), referred to the plant's ankles (`at_the_ankles`);
-* "model": the plant's Gilchrist & Winter contact acts, and the controller takes the contact
-  forces the plant reports in its state (per foot force and centre of pressure, like force
-  plates; at t = 0 the contact law evaluated at the initial state, since no step has run yet),
-  likewise referred to the plant's ankles.
+* "model": the plant's Gilchrist & Winter contact acts. The controller takes, by default
+  (ControllerModel.contact_loads "predicted"), the contact model's loads along the reference
+  (the trajectory's contact_loads: per foot and toe segment, at their proximal joints), so the
+  plant's floor acts as a spring-damper about the reference; or ("sensed") the contact forces
+  the plant reports in its state (per foot force and centre of pressure, like force plates; at
+  t = 0 the contact law at the initial state, since no step has run yet), referred to the
+  plant's ankles. Sensed loads on the toe cannot be cancelled a control period late: the floor's
+  damping on a 10 g toe acts in microseconds (docs/control.md).
 
 Residuals: with apply_residuals (default, thesis 7.3) the plant gets all 12 generalised forces,
 the 9 joint moments plus the root residuals; without, only the joint moments and the root moves
@@ -25,9 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fes_gait.control.controller import TrackingTarget, control_step
+from fes_gait.control.controller import PREDICTED, TrackingTarget, control_step
 from fes_gait.control.sliding_mode import SwitchingState
-from fes_gait.model import plant
+from fes_gait.model import contact, plant
 from fes_gait.model.joints import JOINT_INDEX, JOINTS, N_COORDINATES, N_JOINTS, RESIDUALS
 from fes_gait.model.plant import MeasuredGroundReaction, PlantState
 from fes_gait.model.session import GroundReactionBuffer, PlantSession, SessionOptions
@@ -91,11 +95,28 @@ def at_the_ankles(ankles, floor_height, reaction):
     return MeasuredGroundReaction(forces, moments, None)
 
 
+def predicted_contact_forces(controller, q, target):
+    """Generalised forces (12,) of the contact model's loads along the reference (target.contact_loads)
+    on the controller's model at q, and those loads summed per foot as a MeasuredGroundReaction."""
+    if target.contact_loads is None:
+        raise ValueError("the reference carries no contact loads (contact_loads 'predicted'); "
+                         "use contact_loads 'sensed' or a reference stream that has them")
+    loads = np.asarray(target.contact_loads, dtype=float)
+    per_foot = loads[:, :2].reshape(2, 2, 2).sum(axis=1)  # CONTACT_SEGMENTS: r_foot, r_toe, l_foot, l_toe
+    return (contact.segment_load_forces(controller.skeleton, q, loads),
+            MeasuredGroundReaction(per_foot, np.zeros(2), None))
+
+
 def answer_state(controller, controller_state, t, q, qd, plant_reactions, joint_positions, target, ground,
                  reference_reaction=None, known=None):
     """The controller's answer to one plant state: what the library loop and sliding_mode_node
     both compute. plant_reactions (2, 3): the state's per-foot F_x, F_y, CoP x; joint_positions
-    (9, 2): the state's joint centres (the ankles refer the ground load)."""
+    (9, 2): the state's joint centres (the ankles refer the ground load). Returns the output and
+    the ground load it took, per foot."""
+    if ground == "model" and controller.contact_loads == PREDICTED:
+        predicted, sensed = predicted_contact_forces(controller, q, target)
+        known = predicted if known is None else known + predicted
+        return control_step(controller, controller_state, t, q, qd, target, None, known), sensed
     sensed = sensed_ground_reaction(ground, plant_reactions, reference_reaction)
     ankles = np.asarray(joint_positions)[list(ANKLES)]
     at_ankles = at_the_ankles(ankles, controller.skeleton.contact.floor_height, sensed)
@@ -139,11 +160,14 @@ def closed_loop(plant_model, controller, trajectory, reference=None, *, duration
         ("demanded_joint_moments", (N_JOINTS,)), ("residuals", (3,)), ("error", (N_COORDINATES,)),
         ("sliding", (N_COORDINATES,)), ("ground_reactions", (2, 3)))}
     controller_state = SwitchingState()
+    contact_loads = getattr(trajectory, "contact_loads", None)
+    if contact_loads is None:
+        contact_loads = [None] * count
     start = time.perf_counter()
     for k in range(count):
         view = session.view()
         known = known_disturbance(view.q) if callable(known_disturbance) else known_disturbance
-        target = TrackingTarget(trajectory.q[k], trajectory.qd[k], trajectory.qdd[k])
+        target = TrackingTarget(trajectory.q[k], trajectory.qd[k], trajectory.qdd[k], contact_loads[k])
         reference_reaction = buffer.at(session.stamp_ns()) if ground == "measured" else None
         output, sensed = answer_state(controller, controller_state, session.t, view.q, view.qd, view.grf,
                                       view.joint_positions, target, ground, reference_reaction, known)

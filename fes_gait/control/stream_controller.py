@@ -7,9 +7,10 @@ message raises StreamInputError naming the field; nothing is integrated from it)
 """
 import numpy as np
 
-from fes_gait.control.controller import TrackingTarget
+from fes_gait.control.controller import PREDICTED, TrackingTarget
 from fes_gait.control.loop import answer_state
 from fes_gait.control.sliding_mode import SwitchingState
+from fes_gait.model.contact import CONTACT_SEGMENTS
 from fes_gait.model.joints import COORDINATES, JOINTS
 from fes_gait.model.session import CommandError, GroundReactionBuffer
 from fes_gait.reference.buffer import SampleBuffer, SampleNotAvailable
@@ -51,12 +52,21 @@ class StreamController:
         self.state = SwitchingState()
         self.targets = SampleBuffer("reference")
         self.ground_reactions = GroundReactionBuffer()
+        self.uses_contact_loads = ground == "model" and controller.contact_loads == PREDICTED
 
-    def take_reference(self, t_ns, coordinate_names, position, velocity, acceleration, grf=None):
-        """A reference sample; grf = (foot_names, force_x, force_y, cop_x, free_moment) when it carries one."""
+    def take_reference(self, t_ns, coordinate_names, position, velocity, acceleration, grf=None, contact_loads=None):
+        """A reference sample; grf = (foot_names, force_x, force_y, cop_x, free_moment) when it carries one;
+        contact_loads = (segment_names, force_x, force_y, moment): the contact model's loads along it."""
         columns = [_ordered(COORDINATES, coordinate_names, values, f"{name}")
                    for name, values in (("position", position), ("velocity", velocity),
                                         ("acceleration", acceleration))]
+        if self.uses_contact_loads:
+            if contact_loads is None or not len(contact_loads[0]):
+                raise StreamInputError("contact_segment_names: empty (contact_loads 'predicted' needs the "
+                                       "reference's contact loads; set contact_loads 'sensed' otherwise)")
+            names, *values = contact_loads
+            columns += [_ordered(CONTACT_SEGMENTS, names, column, field) for column, field in
+                        zip(values, ("contact_force_x", "contact_force_y", "contact_moment"))]
         if grf is not None and self.ground == "measured":
             try:
                 self.ground_reactions.add(t_ns, *grf)
@@ -86,7 +96,9 @@ class StreamController:
             reaction = self.ground_reactions.at(t_ns) if self.ground == "measured" else None
         except (SampleNotAvailable, CommandError) as error:
             raise StreamInputError(str(error)) from None
-        target = TrackingTarget(*np.split(target_values, 3))
+        q_ref, qd_ref, qdd_ref = np.split(target_values[:3 * len(COORDINATES)], 3)
+        loads = target_values[3 * len(COORDINATES):].reshape(3, -1).T if self.uses_contact_loads else None
+        target = TrackingTarget(q_ref, qd_ref, qdd_ref, loads)
         output, _ = answer_state(self.controller, self.state, t_ns * 1e-9, q, qd, grf, joint_positions, target,
                                  self.ground, reaction)
         self.state = output.state

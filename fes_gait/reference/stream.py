@@ -15,10 +15,10 @@ from typing import Optional
 
 import numpy as np
 
-from fes_gait.model.joints import COORDINATES, JOINTS
+from fes_gait.model.joints import COORDINATES, JOINTS, ROOT_DOFS, joint_angles
 from fes_gait.model.params import load_skeleton_model
 from fes_gait.reference.coordinates import reference_coordinates
-from fes_gait.reference.gait_data import MOMENT_AT_CENTRE_OF_PRESSURE
+from fes_gait.reference.gait_data import MOMENT_AT_CENTRE_OF_PRESSURE, frozen_array
 from fes_gait.reference.pipeline import load_reference
 
 FEET = (("right", "r_foot"), ("left", "l_foot"))
@@ -48,6 +48,7 @@ class ReferenceStream:
     mass: Optional[float]
     height: float
     assumptions: tuple
+    contact_loads: Optional[np.ndarray] = None  # (N, 4, 3) contact model loads along the reference (coordinates)
     skeleton_model: object = None     # the subject's model the root path was derived for
     coordinate_names: tuple = COORDINATES
     joint_names: tuple = JOINTS
@@ -112,9 +113,10 @@ def stream_from_reference(reference, coordinates, skeleton_model=None):
     notes = tuple(reference.assumptions) + tuple(coordinates.notes)
     return ReferenceStream(
         source=str(reference.source), t=reference.t, position=coordinates.q, velocity=coordinates.qd,
-        acceleration=coordinates.qdd, joint_angles=reference.joint_angles, joint_moments=reference.joint_moments,
+        acceleration=coordinates.qdd, joint_angles=frozen_array(joint_angles(coordinates.q[:, ROOT_DOFS:])),
+        joint_moments=reference.joint_moments,
         joint_moment_sd=reference.joint_moment_sd, foot_names=feet, **grf, phase=reference.phase,
         cycle_index=reference.cycle_index, stride_time=reference.stride_time, cycles=reference.cycles,
         rate_hz=reference.rate_hz, mass=reference.mass, height=reference.height, assumptions=notes,
-        skeleton_model=skeleton_model,
+        contact_loads=coordinates.contact_loads, skeleton_model=skeleton_model,
     )
