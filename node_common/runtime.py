@@ -3,12 +3,18 @@
 A node may set `finished = True` (its work is done: the plant at the end of the reference) or
 `failed = True` (it stopped with an error it has logged); the process then exits 0 or 1.
 SIGINT and SIGTERM end it cleanly (exit 0).
+
+The executor is rclpy's EventsExecutor: it dispatches each callback from C++ without rebuilding
+a Python wait set per wake-up, which in the 1 kHz lockstep loop cost more than the physics. It
+cannot call subscription callbacks that take MessageInfo, so nodes run here must not use them
+(the bag recorder, which needs receive timestamps, keeps its own executor).
 """
 import signal
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental.events_executor import EventsExecutor
 
 
 def _raise_interrupt(signum, frame):
@@ -19,7 +25,7 @@ def spin_nodes(factories, args=None):
     """Create the nodes (factories are called after rclpy.init) and spin; return the exit status."""
     rclpy.init(args=args)
     signal.signal(signal.SIGTERM, _raise_interrupt)
-    executor = SingleThreadedExecutor()
+    executor = EventsExecutor()
     nodes = []
     try:
         for factory in factories:
