@@ -8,6 +8,7 @@ Muscle excitations (/muscle/excitation or the stimulator's /fes/applied_activati
 measured-ground mode, the reference's ground reactions are held/looked up by time.
 """
 import math
+import time
 
 import numpy as np
 import rclpy
@@ -31,6 +32,7 @@ from node_common.markers import stick_figure_markers
 
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
+PROGRESS_LOG_PERIOD_S = 0.5  # wall time between 'progress' lines (the graph runner's progress bar)
 REFERENCE_QOS = QoSProfile(depth=1000, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                            reliability=ReliabilityPolicy.RELIABLE)
 
@@ -69,6 +71,7 @@ class GaitSimNode(Node):
         self.commanded = False
         self.ground_buffer = GroundReactionBuffer()
         self.awaiting_since = None
+        self.next_progress_log = 0.0
         self.started_at = self.get_clock().now()
 
         self.clock_pub = self.create_publisher(Clock, "/clock", 10)
@@ -245,7 +248,6 @@ class GaitSimNode(Node):
         session = self.session
         view = session.view()
         stamp = stamp_from_seconds(session.t)
-        self.clock_pub.publish(Clock(clock=stamp))
         message = PlantStateMsg()
         message.header.stamp = stamp
         message.header.frame_id = "world"
@@ -269,12 +271,17 @@ class GaitSimNode(Node):
             message.muscle_length = view.muscle_length.tolist()
             message.muscle_force = view.muscle_force.tolist()
         self.state_pub.publish(message)
+        # /clock after the state: the controller starts on the state while the clock's listeners wake
+        self.clock_pub.publish(Clock(clock=stamp))
         self.awaiting_since = self.get_clock().now() if self.mode == "lockstep" else None
         if session.every(self.get_parameter("joint_state_rate_hz").value):
             self.joint_state_pub.publish(JointState(
                 header=message.header, name=message.joint_names, position=message.joint_angles,
                 velocity=message.joint_velocities, effort=view.joint_moments.tolist()))
-            self.get_logger().info(f"progress {session.t:.3f}/{self._end_time():.3f} s", throttle_duration_sec=0.5)
+            if time.monotonic() >= self.next_progress_log:
+                # throttled here: rclpy's own throttle looks up the caller's frame (~0.2 ms) on every call
+                self.next_progress_log = time.monotonic() + PROGRESS_LOG_PERIOD_S
+                self.get_logger().info(f"progress {session.t:.3f}/{self._end_time():.3f} s")
         if session.every(self.get_parameter("marker_rate_hz").value):
             self.marker_pub.publish(stick_figure_markers(stick_figure_lines(session), message.header))
 
