@@ -9,6 +9,7 @@ used is logged with its topic and field and counted; it never ends the node.
 import numpy as np
 from fes_gait_interfaces.msg import ControlMoments, GaitReference, PlantState, ReferenceSummary
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from fes_gait.control import config
@@ -26,6 +27,9 @@ LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, relia
 class SlidingModeNode(Node):
     def __init__(self, **kwargs):
         super().__init__("sliding_mode_node", **kwargs)
+        if self.get_parameter("use_sim_time").value:
+            # it never reads a clock (answers carry the state's stamp): no /clock subscription to wake it every step
+            self.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, False)])
         for name, default in {**config.CONTROLLER_DEFAULTS, "ground": "model"}.items():
             self.declare_parameter(name, default)
         self.values = {name: self.get_parameter(name).value for name in config.CONTROLLER_DEFAULTS}
