@@ -4,6 +4,9 @@
   type and offered QoS are then known). Requested QoS: fes_gait.bag.rules.recording_qos
   (reliable when every publisher is, keep_last with the configured depth, 1000 by default:
   1 s of a 1 kHz topic queued in DDS while the writer is busy; 0 = keep_all).
+- Messages are taken in batches: every BATCH_PERIOD_S the recorder empties every queue (an
+  executor wake-up per message cost more CPU than the writing, CPU a 1 kHz loop on the same
+  cores needs). Timestamps do not move: log_time is the middleware's receive time.
 - Each message is stored as received (raw=True, no deserialisation): log_time = the rmw
   receive timestamp, publish_time = the publisher's source timestamp, MCAP sequence = the
   publication sequence number (mod 2**32), so gaps from a publisher are visible afterwards.
@@ -34,6 +37,7 @@ from fes_gait.bag.writer import BagWriter
 from .ros_types import message_class, qos_from_rclpy, qos_to_rclpy
 
 DRAIN_QUIET_S = 0.3  # after a stop signal, spin until nothing from before it came for this long
+BATCH_PERIOD_S = 0.02  # queues are emptied this often: one wake-up per batch, not per message
 
 
 class Recorder(Node):
@@ -107,6 +111,13 @@ class Recorder(Node):
         self.writer.write(topic, data, received_ns, info["source_timestamp"], sequence % 2**32)
         self.last_write = time.monotonic()
 
+    def take_queued(self) -> None:
+        """Write every message waiting on a recorded topic, in queue (FIFO) order."""
+        for topic, subscription in self._recorded.items():
+            with subscription.handle:
+                while (taken := subscription.handle.take_message(subscription.msg_type, True)) is not None:
+                    self._on_message(topic, *taken)
+
     def _report(self, topic: str, text: str) -> None:
         if topic not in self._reported:
             self._reported.add(topic)
@@ -116,6 +127,13 @@ class Recorder(Node):
         """From now on write only messages received before stop_ns; no new topics."""
         self._discovery.cancel()
         self.stop_ns = stop_ns
+
+
+def spin_batch(executor, node: Recorder) -> None:
+    """Timers (discovery, flush) and the first ready message, then every queued message, then a pause."""
+    executor.spin_once(timeout_sec=0.05)
+    node.take_queued()
+    time.sleep(BATCH_PERIOD_S)
 
 
 def record(options: RecordOptions) -> int:
@@ -134,10 +152,10 @@ def record(options: RecordOptions) -> int:
     deadline = None if options.duration_s is None else time.monotonic() + options.duration_s
     try:
         while not stop and (deadline is None or time.monotonic() < deadline):
-            executor.spin_once(timeout_sec=0.05)
+            spin_batch(executor, node)
         node.stop(stop[0] if stop else time.time_ns())
         while time.monotonic() - node.last_write < DRAIN_QUIET_S:
-            executor.spin_once(timeout_sec=0.05)
+            spin_batch(executor, node)
     finally:
         meta = writer.close()
         node.get_logger().info(
