@@ -1,9 +1,12 @@
 """trajectory_player: streams a processed gait reference (thesis chapter 5) on /gait/reference.
 
-With use_sim_time it is paced by /clock: on every clock tick it publishes every sample up to
-`lookahead_s` ahead of the clock (and the first window at start-up), so a lockstep loop never
-waits on it. Without sim time the wall clock paces it the same way, from the moment the first
-subscriber is matched (samples published to no one would be lost beyond the history depth). It also publishes the
+With use_sim_time it is paced by /clock: it publishes every sample up to `lookahead_s` ahead of
+the clock (the first window at start-up), and again whenever the clock comes within half the
+look-ahead of the last sample sent, so a lockstep loop never waits on it. Refilling by half
+windows rather than a sample per tick leaves most control steps free of reference traffic (the
+controller and the plant take each sample in the processes that carry the loop). Without sim
+time the wall clock paces it the same way, from the moment the first subscriber is matched
+(samples published to no one would be lost beyond the history depth). It also publishes the
 reference joint angles as sensor_msgs/JointState for plotting tools, and a latched
 ReferenceSummary so the plant can start from the first frame.
 """
@@ -82,6 +85,8 @@ class TrajectoryPlayer(Node):
 
     def _publish_until(self, now):
         stream = self.stream
+        if self.next_index < len(stream.t) and stream.t[self.next_index] > now + self.lookahead / 2:
+            return  # more than half the look-ahead is still out there
         while self.next_index < len(stream.t) and stream.t[self.next_index] <= now + self.lookahead + 1e-12:
             k = self.next_index
             message = GaitReference()
