@@ -7,8 +7,10 @@ Each run is repeated (the first call also pays numba's cached-kernel load); prin
 median wall time, microseconds per control step (controller + two plant steps) and the
 real-time factor (simulated / wall time) of each. Then the same subject01 run as the lockstep
 ROS graph (player, controller, plant), composed in one process and as separate processes; their
-loop time is the plant's first to last state (ROS start-up and discovery excluded, reported
-apart). Last line: `real_time_factor_ros_processes: X`. Figures only; nothing is asserted.
+loop time runs from the controller's first command (its answer to the initial state) to its
+last, as the recorder received them: the control steps between them, without ROS start-up,
+discovery and the start-up handshake (reported apart). Last line:
+`real_time_factor_ros_processes: X`. Figures only; nothing is asserted.
 
     python benchmarks/closed_loop.py [--repeats N] [--no-ros]
 """
@@ -71,7 +73,7 @@ def main(argv=None):
 def ros_factors(folder):
     """The subject01 run through the ROS graph, composed and as processes."""
     from fes_gait.bag import BagReader
-    from fes_gait.control.ros_tracking import STATE_TOPIC, run_ros
+    from fes_gait.control.ros_tracking import MOMENTS_TOPIC, run_ros
     from fes_gait.control.tracking import prepare_tracking
 
     setup = prepare_tracking(SUBJECT01, cycles=2, ground="measured", plant_params=MOMENT_ANALYSIS_PLANT_FILE)
@@ -81,9 +83,9 @@ def ros_factors(folder):
         with open(pathlib.Path(folder) / f"{mode}.progress", "w") as quiet:
             run = run_ros(setup, SUBJECT01, plant_params=MOMENT_ANALYSIS_PLANT_FILE, work_dir=work,
                           composed=mode == "composed", out=quiet)
-        times = [m.log_time_ns for m in BagReader(work / "bag").messages([STATE_TOPIC])]
+        times = [m.log_time_ns for m in BagReader(work / "bag").messages([MOMENTS_TOPIC])]
         loop = (times[-1] - times[0]) * 1e-9
-        simulated = run.t[-1]
+        simulated = run.t[-1]  # = (len(run.t) - 1) control periods, as many as between the first and last command
         factor = simulated / loop
         print(f"ROS graph, {mode}: {simulated:.3f} s simulated in a {loop:.2f} s loop "
               f"({1e6 * loop / (len(run.t) - 1):.0f} us per control step), {run.wall_time:.1f} s with start-up")
