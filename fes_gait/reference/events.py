@@ -122,12 +122,15 @@ def assign_to_feet(reactions, kinematics, source, threshold=CONTACT_THRESHOLD_N)
 _smooth_steps = np.vectorize(smooth_step, otypes=[float])
 
 
-def _stance_clock(events, side, phases):
-    """(since heel strike, stance length) of one foot at phases, or None when an event is unknown."""
-    strike, off = getattr(events, f"{side}_heel_strike"), getattr(events, f"{side}_toe_off")
-    if strike is None or off is None:
-        return None
-    return np.mod(np.asarray(phases) - strike, 1.0), np.mod(off - strike, 1.0)
+def _per_foot(events, phases, unknown, rule):
+    """(M, 2): rule(phase since heel strike, stance length) for the right / left foot, or `unknown`
+    for a foot whose heel strike or toe off is not known."""
+    weights = np.full((len(phases), 2), float(unknown))
+    for foot, side in enumerate(SIDES):
+        strike, off = getattr(events, f"{side}_heel_strike"), getattr(events, f"{side}_toe_off")
+        if strike is not None and off is not None:
+            weights[:, foot] = rule(np.mod(np.asarray(phases) - strike, 1.0), np.mod(off - strike, 1.0))
+    return weights
 
 
 def stance_weights(events, phases, ramp=STANCE_RAMP):
@@ -138,15 +141,10 @@ def stance_weights(events, phases, ramp=STANCE_RAMP):
     by the contact model's smooth step, so that the root path has no jump when a foot joins or
     leaves. A foot whose heel strike or toe off is unknown counts as in stance throughout.
     """
-    weights = np.ones((len(phases), 2))
-    for foot, side in enumerate(SIDES):
-        clock = _stance_clock(events, side, phases)
-        if clock is not None:
-            since_strike, stance = clock
-            until_off = stance - since_strike
-            weights[:, foot] = np.where(until_off > 0.0, _smooth_steps(since_strike / ramp)
-                                        * _smooth_steps(until_off / ramp), 0.0)
-    return weights
+    def share(since_strike, stance):
+        until_off = stance - since_strike
+        return np.where(until_off > 0.0, _smooth_steps(since_strike / ramp) * _smooth_steps(until_off / ramp), 0.0)
+    return _per_foot(events, phases, 1.0, share)
 
 
 def toe_flat_weights(events, phases, ramp=STANCE_RAMP, toe_return=TOE_RETURN):
@@ -157,12 +155,7 @@ def toe_flat_weights(events, phases, ramp=STANCE_RAMP, toe_return=TOE_RETURN):
     the floor with the MTP joint extended and returns to the foot's line in early swing. 0 when
     the foot's events are unknown (then toe = foot, the thesis's rule).
     """
-    weights = np.zeros((len(phases), 2))
-    for foot, side in enumerate(SIDES):
-        clock = _stance_clock(events, side, phases)
-        if clock is not None:
-            since_strike, stance = clock
-            since_off = since_strike - stance
-            weights[:, foot] = np.where(since_off < 0.0, _smooth_steps(since_strike / ramp),
-                                        _smooth_steps(1.0 - since_off / toe_return))
-    return weights
+    def flatness(since_strike, stance):
+        since_off = since_strike - stance
+        return np.where(since_off < 0.0, _smooth_steps(since_strike / ramp), _smooth_steps(1.0 - since_off / toe_return))
+    return _per_foot(events, phases, 0.0, flatness)
