@@ -104,7 +104,7 @@ class ControlOutput:
 
 def _vector(values, length, name):
     array = np.asarray(values, dtype=float)
-    if array.shape != (length,) or not np.all(np.isfinite(array)):
+    if array.shape != (length,) or not np.isfinite(array).all():
         raise ValueError(f"{name} must be {length} finite values, got {np.asarray(values).tolist()}")
     return array
 
@@ -148,7 +148,7 @@ def control_step(controller, controller_state, t, q, qd, target, ground_forces=N
         controller.period)
     tau_known = known_external_forces(controller, q, ground_forces, external_forces)
     passive_moments = passive_joint_moments(controller, q, qd)
-    if np.any(passive_moments):
+    if passive_moments.any():
         tau_known[ROOT_DOFS:] += segment_torques_from_joint_moments(passive_moments)
     tau = skeleton.inverse_dynamics(controller.skeleton, q, qd, qdd, tau_external=tau_known)
     demanded, residuals = joint_moments_and_residuals(tau)

@@ -16,6 +16,11 @@ from fes_gait.model.session import CommandError, GroundReactionBuffer
 from fes_gait.reference.buffer import SampleBuffer, SampleNotAvailable
 
 GROUND_SOURCES = ("model", "measured", "none")
+# the orders values are mapped to, as lists: names arrive as lists, so the usual case is one comparison
+COORDINATE_ORDER = list(COORDINATES)
+JOINT_ORDER = list(JOINTS)
+CONTACT_SEGMENT_ORDER = list(CONTACT_SEGMENTS)
+N_TARGET = 3 * len(COORDINATES)  # q, q', q'' of the reference; its contact loads follow
 
 
 class StreamInputError(ValueError):
@@ -27,18 +32,19 @@ class ReferenceNotYet(LookupError):
 
 
 def _ordered(expected, names, values, field):
+    """values (in `names` order) in the `expected` order (a list); as given when the names are that order."""
     names = list(names)
     values = np.asarray(values, dtype=float)
     if len(names) != len(values):
         raise StreamInputError(f"{field}: {len(names)} names but {len(values)} values")
-    if names == list(expected):
+    if names == expected:
         mapped = values
     else:
         missing = [n for n in expected if n not in names]
         if missing:
             raise StreamInputError(f"{field}: missing {missing}")
         mapped = values[[names.index(n) for n in expected]]
-    if not np.all(np.isfinite(mapped)):
+    if not np.isfinite(mapped).all():  # the method: np.all's dispatch costs about 1 us a call
         raise StreamInputError(f"{field}: not finite")
     return mapped
 
@@ -57,7 +63,7 @@ class StreamController:
     def take_reference(self, t_ns, coordinate_names, position, velocity, acceleration, grf=None, contact_loads=None):
         """A reference sample; grf = (foot_names, force_x, force_y, cop_x, free_moment) when it carries one;
         contact_loads = (segment_names, force_x, force_y, moment): the contact model's loads along it."""
-        columns = [_ordered(COORDINATES, coordinate_names, values, f"{name}")
+        columns = [_ordered(COORDINATE_ORDER, coordinate_names, values, name)
                    for name, values in (("position", position), ("velocity", velocity),
                                         ("acceleration", acceleration))]
         if self.uses_contact_loads:
@@ -65,7 +71,7 @@ class StreamController:
                 raise StreamInputError("contact_segment_names: empty (contact_loads 'predicted' needs the "
                                        "reference's contact loads; set contact_loads 'sensed' otherwise)")
             names, *values = contact_loads
-            columns += [_ordered(CONTACT_SEGMENTS, names, column, field) for column, field in
+            columns += [_ordered(CONTACT_SEGMENT_ORDER, names, column, field) for column, field in
                         zip(values, ("contact_force_x", "contact_force_y", "contact_moment"))]
         if grf is not None and self.ground == "measured":
             try:
@@ -81,12 +87,12 @@ class StreamController:
 
     def answer(self, t_ns, coordinate_names, q, qd, joint_names, joint_position_x, joint_position_y, grf):
         """The ControlOutput for one plant state; grf (2, 3) per foot F_x, F_y, CoP x as reported."""
-        q = _ordered(COORDINATES, coordinate_names, q, "position")
-        qd = _ordered(COORDINATES, coordinate_names, qd, "velocity")
-        joint_positions = np.column_stack([_ordered(JOINTS, joint_names, joint_position_x, "joint_position_x"),
-                                           _ordered(JOINTS, joint_names, joint_position_y, "joint_position_y")])
+        q = _ordered(COORDINATE_ORDER, coordinate_names, q, "position")
+        qd = _ordered(COORDINATE_ORDER, coordinate_names, qd, "velocity")
+        joint_positions = np.column_stack([_ordered(JOINT_ORDER, joint_names, joint_position_x, "joint_position_x"),
+                                           _ordered(JOINT_ORDER, joint_names, joint_position_y, "joint_position_y")])
         grf = np.asarray(grf, dtype=float)
-        if self.ground == "model" and not np.all(np.isfinite(grf)):
+        if self.ground == "model" and not np.isfinite(grf).all():
             raise StreamInputError("grf_force_x/grf_force_y/grf_cop_x: not finite (the plant must report its contact)")
         if not self.covers(t_ns):
             raise ReferenceNotYet(f"no reference sample for t = {t_ns * 1e-9:.4f} s yet "
@@ -96,8 +102,9 @@ class StreamController:
             reaction = self.ground_reactions.at(t_ns) if self.ground == "measured" else None
         except (SampleNotAvailable, CommandError) as error:
             raise StreamInputError(str(error)) from None
-        q_ref, qd_ref, qdd_ref = np.split(target_values[:3 * len(COORDINATES)], 3)
-        loads = target_values[3 * len(COORDINATES):].reshape(3, -1).T if self.uses_contact_loads else None
+        n = len(COORDINATES)
+        q_ref, qd_ref, qdd_ref = target_values[:n], target_values[n:2 * n], target_values[2 * n:N_TARGET]
+        loads = target_values[N_TARGET:].reshape(3, -1).T if self.uses_contact_loads else None
         target = TrackingTarget(q_ref, qd_ref, qdd_ref, loads)
         output, _ = answer_state(self.controller, self.state, t_ns * 1e-9, q, qd, grf, joint_positions, target,
                                  self.ground, reaction)

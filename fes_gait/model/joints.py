@@ -124,9 +124,13 @@ def joint_moments_and_residuals(generalised_forces):
     return split[..., :N_JOINTS], residuals
 
 
+_BODY_UNIT = np.eye(N_SEGMENTS)[BODY]  # the residual moment Mz acts on the upper body's angle
+_BODY_UNIT.setflags(write=False)
+
+
 def generalised_forces(joint_moments, residuals=(0.0, 0.0, 0.0)):
     """12 generalised forces from 9 joint moments and the 3 root residuals (inverse of the split)."""
     residuals = np.asarray(residuals, dtype=float)
     segment = segment_torques_from_joint_moments(joint_moments)
-    segment = segment + residuals[..., 2:3] * np.eye(N_SEGMENTS)[BODY]
+    segment = segment + residuals[..., 2:3] * _BODY_UNIT
     return np.concatenate([residuals[..., :ROOT_DOFS], segment], axis=-1)

@@ -23,6 +23,10 @@ from fes_gait.reference.buffer import SampleBuffer, SampleNotAvailable, nanoseco
 FALLBACKS = ("hold", "zero", "stop")
 INITIAL_STATES = ("reference", "parameters")
 FEET = ("r_foot", "l_foot")
+# the orders values are mapped to, as lists: names arrive as lists, so the usual case is one comparison
+FOOT_ORDER = list(FEET)
+JOINT_ORDER = list(JOINTS)
+RESIDUAL_ORDER = list(RESIDUALS)
 STICK_FIGURE = (  # (segment, from point, to point) in the segment frame is computed from joint offsets
     ("body", "lumbar"), ("pelvis", "r_hip"), ("pelvis", "l_hip"),
     ("r_thigh", "r_knee"), ("r_shank", "r_ankle"), ("r_foot", "r_toe"),
@@ -96,23 +100,37 @@ class GroundReactionBuffer:
         self.samples = SampleBuffer("measured ground reaction")
 
     def add(self, t_ns, foot_names, force_x, force_y, cop_x, free_moment):
-        t = t_ns * 1e-9
+        """Store one sample (a reference message's fields); kept as the read-only (8,) vector F_x, F_y,
+        CoP x, M (each right, left) that `at` returns views of."""
         names = list(foot_names)
-        if sorted(names) != sorted(FEET):
-            raise CommandError(f"foot_names must be {list(FEET)}, got {names}")
-        order = [names.index(foot) for foot in FEET]
-        values = [np.asarray(v, dtype=float) for v in (force_x, force_y, cop_x, free_moment)]
-        if any(v.shape != (len(names),) for v in values):
+        if names != FOOT_ORDER and sorted(names) != sorted(FEET):
+            raise CommandError(f"foot_names must be {FOOT_ORDER}, got {names}")
+        try:
+            columns = np.array((force_x, force_y, cop_x, free_moment), dtype=float)
+        except (TypeError, ValueError):  # ragged or not numbers
+            columns = None
+        if columns is None or columns.shape != (4, len(names)):
             raise CommandError(f"ground reaction arrays must have one value per foot ({len(names)})")
-        fx, fy, cop, moment = (v[order] for v in values)
-        if not all(np.all(np.isfinite(v)) for v in (fx, fy, moment)):
+        if names != FOOT_ORDER:
+            columns = columns[:, [names.index(foot) for foot in FEET]]
+        finite = np.isfinite(columns)
+        if not finite.all():
+            self._check_partly_finite(t_ns * 1e-9, columns, finite)
+            at_ankle = not finite[2].any()
+            columns[2] = np.where(finite[2], columns[2], np.nan if at_ankle else 0.0)
+        values = columns.ravel()
+        values.setflags(write=False)
+        self.samples.add(t_ns, values)
+
+    @staticmethod
+    def _check_partly_finite(t, columns, finite):
+        """Refuse a sample with a non-finite force or moment, or a loaded foot without a CoP."""
+        fx, fy, cop, moment = columns
+        if not (finite[0].all() and finite[1].all() and finite[3].all()):
             raise CommandError(f"ground reaction at t = {t:.4f} s is not finite: F_x {fx}, F_y {fy}, M {moment}")
-        at_ankle = not np.any(np.isfinite(cop))
         unloaded = (fx == 0.0) & (fy == 0.0)
-        if not at_ankle and np.any(~np.isfinite(cop) & ~unloaded):
+        if finite[2].any() and (~finite[2] & ~unloaded).any():
             raise CommandError(f"loaded foot without a centre of pressure at t = {t:.4f} s: grf_cop_x {cop.tolist()}")
-        self.samples.add(t_ns, np.concatenate([fx, fy, np.where(np.isfinite(cop), cop, np.nan if at_ankle else 0.0),
-                                               moment]))
 
     def add_stream(self, stream):
         """Every sample of a ReferenceStream, as the plant node receives them from the player."""
@@ -123,11 +141,12 @@ class GroundReactionBuffer:
 
     def at(self, t_ns):
         try:
-            fx_r, fx_l, fy_r, fy_l, cop_r, cop_l, m_r, m_l = self.samples.at(t_ns)
+            values = self.samples.at(t_ns)
         except SampleNotAvailable as error:
             raise CommandError(str(error)) from None
-        cop = None if np.isnan(cop_r) and np.isnan(cop_l) else np.array([cop_r, cop_l])
-        return MeasuredGroundReaction(np.array([[fx_r, fy_r], [fx_l, fy_l]]), np.array([m_r, m_l]), cop)
+        cop = values[4:6]
+        return MeasuredGroundReaction(values[0:4].reshape(2, 2).T, values[6:8],
+                                      None if math.isnan(cop[0]) and math.isnan(cop[1]) else cop)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -197,8 +216,8 @@ class PlantSession:
     # --- inputs ---------------------------------------------------------------------------
     def take_moments(self, stamp_ns, joint_names, moments, residual_names=(), residuals=()):
         """Store a command; True when it answers the state the plant waits on (stamp == t_k)."""
-        values = _named(JOINTS, joint_names, moments, "joint_names/moments")
-        residual_values = (_named(RESIDUALS, residual_names, residuals, "residual_names/residuals")
+        values = _named(JOINT_ORDER, joint_names, moments, "joint_names/moments")
+        residual_values = (_named(RESIDUAL_ORDER, residual_names, residuals, "residual_names/residuals")
                            if len(residual_names) else np.zeros(len(RESIDUALS)))
         if stamp_ns != self.stamp_ns():
             return False  # an answer to another instant (late, or a replay): not ours to apply
@@ -285,15 +304,19 @@ def stick_figure_lines(session):
 
 
 def _named(order, names, values, field):
+    """A copy of values (in `names` order) in the `order` order (a list): the session holds on to it."""
     names = list(names)
     values = np.asarray(values, dtype=float)
     if len(names) != len(values):
         raise CommandError(f"{field}: {len(names)} names but {len(values)} values")
-    missing = [n for n in order if n not in names]
-    unknown = [n for n in names if n not in order]
-    if missing or unknown:
-        raise CommandError(f"{field}: missing {missing}, unknown {unknown}")
-    mapped = values[[names.index(n) for n in order]]
-    if not np.all(np.isfinite(mapped)):
+    if names == order:
+        mapped = values.copy()
+    else:
+        missing = [n for n in order if n not in names]
+        unknown = [n for n in names if n not in order]
+        if missing or unknown:
+            raise CommandError(f"{field}: missing {missing}, unknown {unknown}")
+        mapped = values[[names.index(n) for n in order]]
+    if not np.isfinite(mapped).all():
         raise CommandError(f"{field}: not finite: {dict(zip(order, mapped.tolist()))}")
     return mapped
