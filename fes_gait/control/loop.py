@@ -102,7 +102,7 @@ def predicted_contact_forces(controller, q, target):
         raise ValueError("the reference carries no contact loads (contact_loads 'predicted'); "
                          "use contact_loads 'sensed' or a reference stream that has them")
     loads = np.asarray(target.contact_loads, dtype=float)
-    per_foot = loads[:, :2].reshape(2, 2, 2).sum(axis=1)  # CONTACT_SEGMENTS: r_foot, r_toe, l_foot, l_toe
+    per_foot = loads[0::2, :2] + loads[1::2, :2]  # CONTACT_SEGMENTS: r_foot, r_toe, l_foot, l_toe
     return (contact.segment_load_forces(controller.skeleton, q, loads),
             MeasuredGroundReaction(per_foot, np.zeros(2), None))
 

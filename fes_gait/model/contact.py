@@ -219,17 +219,39 @@ def contact_segment_loads(model, q, qd):
     return loads
 
 
+@njit(cache=True)
+def add_segment_load(parents, origins, segment, fx, fy, moment, cols, jx, jy, tau):
+    """tau += the generalised forces of a force (fx, fy) at a segment's frame origin (its proximal joint
+    centre) and a moment on the segment; cols, jx, jy: scratch for the compact Jacobian."""
+    count = skeleton.point_jacobian_kernel(parents, origins, segment, origins[segment, 0], origins[segment, 1],
+                                           cols, jx, jy)
+    for k in range(count):
+        tau[cols[k]] += jx[k] * fx + jy[k] * fy
+    tau[ROOT_DOFS + segment] += moment
+
+
+@njit(cache=True)
+def segment_loads_kernel(parents, origins, segments, loads, tau):
+    """Add to tau the generalised forces of loads (n, 3) = F_x, F_y, moment on segments (n,), each at the
+    segment's frame origin (add_segment_load); origins from skeleton.segment_origins_kernel."""
+    cols = np.empty(skeleton.MAX_COLUMNS, dtype=np.int64)
+    jx = np.empty(skeleton.MAX_COLUMNS)
+    jy = np.empty(skeleton.MAX_COLUMNS)
+    for row in range(segments.shape[0]):
+        fx, fy, moment = loads[row, 0], loads[row, 1], loads[row, 2]
+        if fx != 0.0 or fy != 0.0 or moment != 0.0:  # an unloaded (swing) segment adds nothing
+            add_segment_load(parents, origins, segments[row], fx, fy, moment, cols, jx, jy, tau)
+
+
 def segment_load_forces(model, q, loads):
     """Generalised forces (12,) of loads (4, 3) on CONTACT_SEGMENTS (as `contact_segment_loads`): each
     force acts at the segment's proximal joint centre of this model, with its moment on the segment."""
-    loads = np.asarray(loads, dtype=float)
-    if loads.shape != (len(CONTACT_SEGMENTS), 3) or not np.all(np.isfinite(loads)):
+    loads = np.ascontiguousarray(loads, dtype=float)
+    if loads.shape != (len(CONTACT_SEGMENTS), 3) or not np.isfinite(loads).all():
         raise ValueError(f"contact loads must be finite, shape {(len(CONTACT_SEGMENTS), 3)}, got {loads.shape}")
     tau = np.zeros(N_COORDINATES)
-    for (fx, fy, moment), segment in zip(loads, CONTACT_SEGMENT_INDEX):
-        if fx or fy or moment:
-            tau += skeleton.generalised_forces_from_point_force(model, q, segment, (0.0, 0.0), (fx, fy))
-            tau[ROOT_DOFS + segment] += moment
+    origins, _ = skeleton.frames(model, q)
+    segment_loads_kernel(model.segment_parents, origins, CONTACT_SEGMENT_INDEX, loads, tau)
     return tau
 
 
@@ -271,14 +293,9 @@ def measured_ground_kernel(parents, origins, floor_height, reaction, tau):
         fx = reaction[2 * foot]
         fy = reaction[2 * foot + 1]
         moment = reaction[4 + foot]
-        ankle_x = origins[segment, 0]
-        ankle_y = origins[segment, 1]
         if reaction[8] != 0.0:  # force at (cop, floor): moved to the ankle with its moment
-            moment += (reaction[6 + foot] - ankle_x) * fy - (floor_height - ankle_y) * fx
-        count = skeleton.point_jacobian_kernel(parents, origins, segment, ankle_x, ankle_y, cols, jx, jy)
-        for k in range(count):
-            tau[cols[k]] += jx[k] * fx + jy[k] * fy
-        tau[ROOT_DOFS + segment] += moment
+            moment += (reaction[6 + foot] - origins[segment, 0]) * fy - (floor_height - origins[segment, 1]) * fx
+        add_segment_load(parents, origins, segment, fx, fy, moment, cols, jx, jy, tau)
     return True
 
 
