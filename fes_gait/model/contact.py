@@ -268,7 +268,7 @@ def _per_foot(values, shape, name):
     array = np.asarray(values, dtype=float)
     if array.shape != shape:
         raise ValueError(f"{name} must have shape {shape} (right, left), got {array.shape}")
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise ValueError(f"{name} must be finite, got {array.tolist()}")
     return array
 
