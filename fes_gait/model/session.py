@@ -145,7 +145,8 @@ class GroundReactionBuffer:
         except SampleNotAvailable as error:
             raise CommandError(str(error)) from None
         cop = values[4:6]
-        return MeasuredGroundReaction(values[0:4].reshape(2, 2).T, values[6:8],
+        forces = values[0:4].reshape(2, 2).T  # rows F_x, F_y -> per foot (F_x, F_y)
+        return MeasuredGroundReaction(forces, values[6:8],
                                       None if math.isnan(cop[0]) and math.isnan(cop[1]) else cop)
 
 
