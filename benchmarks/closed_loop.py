@@ -16,6 +16,7 @@ discovery and the start-up handshake (reported apart). Last line:
 """
 import argparse
 import pathlib
+import shutil
 import statistics
 import sys
 import tempfile
@@ -66,12 +67,13 @@ def main(argv=None):
                   f"(incl. loading and the reference pipeline)")
             print(f"  loop best {best:.3f} s = {1e6 * best / controls:.0f} us per control step")
             print(f"  real_time_factor: {simulated / best:.2f} (median {simulated / statistics.median(loops):.2f})")
-        if not args.no_ros:
-            ros_factors(folder)
+    if not args.no_ros:
+        ros_factors(pathlib.Path(tempfile.mkdtemp(prefix="closed_loop_ros_")))
 
 
 def ros_factors(folder):
-    """The subject01 run through the ROS graph, composed and as processes."""
+    """The subject01 run through the ROS graph, composed and as processes; `folder` (with the nodes'
+    logs) is removed after a good run and kept, its path printed, after a failed one."""
     from fes_gait.bag import BagReader
     from fes_gait.control.ros_tracking import MOMENTS_TOPIC, run_ros
     from fes_gait.control.tracking import prepare_tracking
@@ -90,6 +92,7 @@ def ros_factors(folder):
         print(f"ROS graph, {mode}: {simulated:.3f} s simulated in a {loop:.2f} s loop "
               f"({1e6 * loop / (len(run.t) - 1):.0f} us per control step), {run.wall_time:.1f} s with start-up")
         print(f"  real_time_factor_ros_{mode}: {factor:.3f}")
+    shutil.rmtree(folder)
     print(f"real_time_factor_ros_processes: {factor:.3f}")
 
 
