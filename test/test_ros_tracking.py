@@ -4,9 +4,12 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from conftest import REPO, SHARED, SUBJECT01_IK
+from fes_gait.model.joints import JOINT_INDEX, SEGMENT_INDEX
+from fes_gait.reference import load_reference
 
 TIMING = {"real_time_factor", "wall_time_s"}
 
@@ -47,3 +50,34 @@ def test_lockstep_ros_run_on_the_contact_model_gives_the_library_metrics(tmp_pat
                   reference=vicon, ground="model")
     assert without_timing(ros) == without_timing(library)
     assert library["parameters"]["controller"]["contact_loads"] == "predicted"
+
+
+def gcd_from_subject01(path):
+    """A Vicon-style GCD (51 rows, unilateral, no ground reactions) of subject01's right-leg cycle, so
+    that the contact-model path (floor-contact root, contact loads in the stream) runs without ../shared."""
+    reference = load_reference(SUBJECT01_IK, cycles=1, rate_hz=1000.0)
+    phases = np.linspace(0.0, 1.0, 51)
+    degrees = lambda column: np.degrees(np.interp(phases * reference.stride_time, reference.t, column,
+                                                  period=reference.stride_time))
+    curves = {"PelvicTilt": -degrees(reference.segment_angles[:, SEGMENT_INDEX["pelvis"]]),
+              **{label: degrees(reference.joint_angles[:, JOINT_INDEX[joint]]) for label, joint in
+                 (("HipFlexExt", "r_hip"), ("KneeFlexExt", "r_knee"), ("DorsiPlanFlex", "r_ankle"))}}
+    lines = ["#!DST-0.1 GCD", "!Cadence", f" {120.0 / reference.stride_time:.4f}", "!Stride_Length", " 1.30",
+             "!Foot_Off", f" {100.0 * reference.events.right_toe_off:.2f}"]
+    for label, values in curves.items():
+        lines.append(f"!{label}")
+        lines += [f" {value:.6f} 1.0" for value in values]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_lockstep_ros_run_on_a_gcd_from_subject01_gives_the_library_metrics(tmp_path):
+    """The same check on a GCD written from the bundled subject01 data (runs without ../shared)."""
+    gcd = gcd_from_subject01(tmp_path / "subject01.gcd")
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_LOG_DIR=str(tmp_path / "log"))
+    library = metrics(tmp_path, "library", reference=gcd, ground="model")
+    assert library["reference"]["root_source"] == "floor_contact"
+    ros = metrics(tmp_path, "processes", "--ros", "--work-dir", str(tmp_path / "processes"), env=env,
+                  reference=gcd, ground="model")
+    assert without_timing(ros) == without_timing(library)
+    assert library["max_abs_error_deg"] < 2.0
