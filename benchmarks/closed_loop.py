@@ -18,19 +18,14 @@ import argparse
 import pathlib
 import shutil
 import statistics
-import sys
 import tempfile
 import time
 
-REPO = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
+from inputs import SUBJECT01, VICON  # first: it puts the checkout first on sys.path
 
 from fes_gait.control.config import DEFAULT_PLANT_FILE, MOMENT_ANALYSIS_PLANT_FILE  # noqa: E402
 from fes_gait.control.tracking import track  # noqa: E402
 
-SUBJECT01 = REPO / "data" / "opensim_subject01_walk1_ik.mot"
-VICON = next((p / "shared" / "data" / "vicon_normal.gcd" for p in (REPO.parent, REPO.parent.parent)
-              if (p / "shared" / "data" / "vicon_normal.gcd").is_file()), None)
 
 
 def with_muscles(folder):

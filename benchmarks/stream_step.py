@@ -13,15 +13,12 @@ of each over one gait cycle, and their sum per control step. Figures only; nothi
     python benchmarks/stream_step.py
 """
 import array
-import pathlib
 import statistics
-import sys
 import time
 
 import numpy as np
 
-REPO = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
+from inputs import SUBJECT01, VICON  # first: it puts the checkout first on sys.path
 
 from fes_gait.control.config import DEFAULT_PLANT_FILE, MOMENT_ANALYSIS_PLANT_FILE  # noqa: E402
 from fes_gait.control.stream_controller import StreamController  # noqa: E402
@@ -31,9 +28,6 @@ from fes_gait.model.joints import JOINTS, RESIDUALS  # noqa: E402
 from fes_gait.model.session import GroundReactionBuffer, PlantSession  # noqa: E402
 from fes_gait.reference.buffer import nanoseconds  # noqa: E402
 
-SUBJECT01 = REPO / "data" / "opensim_subject01_walk1_ik.mot"
-VICON = next((p / "shared" / "data" / "vicon_normal.gcd" for p in (REPO.parent, REPO.parent.parent)
-              if (p / "shared" / "data" / "vicon_normal.gcd").is_file()), None)
 
 
 def values(row):
