@@ -4,7 +4,8 @@ Usage: python -m node_common.composed --node EXECUTABLE "ROS ARGS" [--node ...]
 Each EXECUTABLE is a node's console-script name; its module (found through the installed entry
 points) exports NODE_CLASS, constructed with the node's own --ros-args (parameter files,
 parameters, remappings) exactly as in process mode. The first node listed is the primary: when it
-reports `finished` (the plant at the end of the reference) the process ends.
+reports `finished` (the plant at the end of the reference) the process ends. Shutdown, stop hooks
+(the stimulator's final zero status) and exit codes are node_common.runtime's, as for one node.
 """
 import argparse
 import importlib
@@ -29,7 +30,7 @@ def main(argv=None):
     parser.add_argument("--node", nargs=2, action="append", metavar=("EXECUTABLE", "ROS_ARGS"), required=True)
     args = parser.parse_args(argv)
     factories = [
-        (lambda cls=node_class(executable), ros_args=ros_args: cls(cli_args=shlex.split(ros_args)))
+        (executable, lambda cls=node_class(executable), ros_args=ros_args: cls(cli_args=shlex.split(ros_args)))
         for executable, ros_args in args.node
     ]
     return spin_nodes(factories)

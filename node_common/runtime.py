@@ -1,48 +1,125 @@
-"""How every fes_gait node process runs: one executor, until the primary node is done or fails.
+"""How every fes_gait node process runs: one executor, until a signal, the primary node is done, or a failure.
 
 A node may set `finished = True` (its work is done: the plant at the end of the reference) or
 `failed = True` (it stopped with an error it has logged); the process then exits 0 or 1.
-SIGINT and SIGTERM end it cleanly (exit 0).
+
+Shutdown, the same for one node or several composed in one process:
+
+* SIGINT and SIGTERM only ask the loop to stop (rclpy's own signal handler is not installed, so
+  the context stays valid and nodes can still publish on the way out); exit 0.
+* A callback that raises ends the loop for every node (the executor has logged it, with the
+  node's name and where); exit 1. A node that must survive its own failing callbacks (the
+  stimulator) catches them itself: only it knows what a safe answer is (a service still replies).
+* Then, whatever ended the loop, each node's optional `on_stop(reason)` runs while the context is
+  still valid (the stimulator sets every channel to zero and publishes a final status), in the order
+  the nodes were created; a stop hook that raises is logged and makes the exit status 1, and the
+  others still run. Then the nodes are destroyed and the context shut down.
+* A node whose constructor raises ValueError or rclpy's ParameterException (bad parameters) ends
+  the process at start-up with one line `NODE: bad parameters: ...` on stderr and exit code 2; the
+  nodes already created are stopped as above. (Nodes that catch their own bad parameters and set
+  `failed` keep exiting 1.)
 
 The executor is rclpy's EventsExecutor: it dispatches each callback from C++ without rebuilding
 a Python wait set per wake-up, which in the 1 kHz lockstep loop cost more than the physics. It
+runs subscriptions, timers (on the wall clock or on /clock under use_sim_time) and services, but
 cannot call subscription callbacks that take MessageInfo, so nodes run here must not use them
 (the bag recorder, which needs receive timestamps, keeps its own executor).
 """
 import signal
 import sys
+import threading
+import traceback
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental.events_executor import EventsExecutor
+from rclpy.signals import SignalHandlerOptions
+
+BAD_PARAMETERS_EXIT = 2
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
-def _raise_interrupt(signum, frame):
-    raise KeyboardInterrupt
+def _stop_on_signals():
+    """Install SIGINT/SIGTERM handlers that only record the signal; return (event, received names)."""
+    stop = threading.Event()
+    received = []
+
+    def request_stop(signum, frame):
+        received.append(signal.Signals(signum).name)
+        stop.set()
+
+    for signum in STOP_SIGNALS:
+        signal.signal(signum, request_stop)
+    return stop, received
 
 
 def spin_nodes(factories, args=None):
-    """Create the nodes (factories are called after rclpy.init) and spin; return the exit status."""
-    rclpy.init(args=args)
-    signal.signal(signal.SIGTERM, _raise_interrupt)
+    """Create the nodes and spin them on one executor; return the exit status.
+
+    factories: (label, callable) pairs, called in order after rclpy.init; label names the node in
+    start-up errors (its executable). The first node is the primary: its `finished` ends the run.
+    """
+    stop, received = _stop_on_signals()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    logger = rclpy.logging.get_logger("node_common.runtime")
     executor = EventsExecutor()
     nodes = []
+    status = 0
+    reason = None
     try:
-        for factory in factories:
-            node = factory()
+        for label, factory in factories:
+            try:
+                node = factory()
+            except (ValueError, ParameterException) as error:
+                print(f"{label}: bad parameters: {error}", file=sys.stderr)
+                status, reason = BAD_PARAMETERS_EXIT, f"{label} bad parameters"
+                break
             nodes.append(node)
             executor.add_node(node)
-        primary = nodes[0]
-        while rclpy.ok() and not getattr(primary, "finished", False) and not any(_failed(nodes)):
+        if nodes and status == 0:
+            status, reason = _spin(executor, nodes, stop, logger)
+    finally:  # also when a constructor raised something else: its traceback follows, exit 1
+        reason = received[0] if received else reason or "shutdown"
+        if not _stop_nodes(nodes, reason) and status == 0:
+            status = 1
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+def _spin(executor, nodes, stop, logger):
+    """Spin until a stop signal, the primary's `finished`, a node's `failed` or a callback error."""
+    primary = nodes[0]
+    try:
+        while not stop.is_set() and rclpy.ok():
+            if getattr(primary, "finished", False):
+                return 0, "finished"
+            if any(_failed(nodes)):
+                return 1, "failed"
             executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    failed = any(_failed(nodes))
+    except ExternalShutdownException:
+        return 0, "context shut down"
+    except Exception as error:  # logged with the node's name by the executor; end every node
+        logger.error(f"a callback failed, stopping every node: {error!r}\n{traceback.format_exc()}")
+        return 1, "callback failed"
+    return (1 if any(_failed(nodes)) else 0), ("stop signal" if stop.is_set() else "context shut down")
+
+
+def _stop_nodes(nodes, reason):
+    """Run every node's on_stop(reason); return False if one raised (it is logged, the rest still run)."""
+    ok = True
     for node in nodes:
-        node.destroy_node()
-    if rclpy.ok():
-        rclpy.shutdown()
-    return 1 if failed else 0
+        on_stop = getattr(node, "on_stop", None)
+        if on_stop is None:
+            continue
+        try:
+            on_stop(reason)
+        except Exception as error:
+            node.get_logger().error(f"stop ({reason}) failed: {error!r}\n{traceback.format_exc()}")
+            ok = False
+    return ok
 
 
 def _failed(nodes):
@@ -52,4 +129,5 @@ def _failed(nodes):
 def run_node(node_class, argv=None):
     """A node executable's main(): `<exe> --ros-args ...` runs node_class until done."""
     argv = sys.argv if argv is None else argv
-    return spin_nodes([lambda: node_class()], args=argv)
+    label = node_class.__module__.split(".")[0]
+    return spin_nodes([(label, node_class)], args=argv)
