@@ -129,5 +129,7 @@ def _failed(nodes):
 def run_node(node_class, argv=None):
     """A node executable's main(): `<exe> --ros-args ...` runs node_class until done."""
     argv = sys.argv if argv is None else argv
-    label = node_class.__module__.split(".")[0]
+    module = sys.modules.get(node_class.__module__)
+    spec = getattr(module, "__spec__", None)  # `python -m pkg.node` runs it as __main__
+    label = (spec.name if spec is not None else node_class.__module__).split(".")[0]
     return spin_nodes([(label, node_class)], args=argv)

@@ -6,17 +6,22 @@ Subscribes /fes/stimulation (StimulationCommand) and, with follow_activation, /m
 every change; serves /fes/arm, /fes/disarm, /fes/estop, /fes/reset (std_srvs/Trigger). The
 parameters are fes_gait.fes.config.PARAMETERS (plus ROS's use_sim_time). docs/stimulator.md is
 the contract a hardware driver replacing this node keeps.
+
+It runs on node_common.runtime like every node, alone (`stimulator_node --ros-args ...`) or composed
+with others (NODE_CLASS): the runtime calls on_stop(reason) after the loop ends, whatever ended it,
+before the context shuts down. Its callbacks never raise: a failure is logged with this node's
+logger and the node goes on (a service answers success false), so one bad message or bug in a
+callback does not end stimulation control; its watchdog keeps running.
 """
-import signal
+import functools
 import sys
-import threading
+import time
+import traceback
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rcl_interfaces.msg import ParameterDescriptor
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -25,6 +30,7 @@ from fes_gait.fes import stimulator as stim
 from fes_gait.fes.channels import applied_activations, commands_for_activations
 from fes_gait.fes.config import NODE_NAME, PARAMETERS, config_from_parameters
 from fes_gait_interfaces.msg import MuscleActivation, StimulationChannel, StimulationCommand, StimulatorStatus
+from node_common.runtime import run_node
 
 COMMAND_TOPIC = "/fes/stimulation"
 ACTIVATION_INPUT_TOPIC = "/muscle/activation"
@@ -41,23 +47,27 @@ _EMPTY_ARRAY_TYPES = {
 
 
 class StimulatorNode(Node):
-    def __init__(self):
-        super().__init__(NODE_NAME)
+    """Bad parameters raise ValueError or rclpy's ParameterException from the constructor (exit 2)."""
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
         self.config, self.options = config_from_parameters(self._declare_parameters(), source=f"{NODE_NAME} parameters")
         self.state = stim.initial_state(self.config)
         if self.options.arm_on_start:
             self.state = stim.arm(self.config, self.state).state
         self._published = None
         self._last_logged = ""
+        self._last_failure = {}  # callback -> (last failure text, when it was logged)
         self.status_publisher = self.create_publisher(StimulatorStatus, STATUS_TOPIC, 10)
         self.activation_publisher = self.create_publisher(JointState, APPLIED_ACTIVATION_TOPIC, 10)
-        self.create_subscription(StimulationCommand, COMMAND_TOPIC, self._on_command, COMMAND_QOS)
+        self.create_subscription(StimulationCommand, COMMAND_TOPIC, self._guarded(self._on_command), COMMAND_QOS)
         if self.options.follow_activation:
-            self.create_subscription(MuscleActivation, ACTIVATION_INPUT_TOPIC, self._on_activation, COMMAND_QOS)
+            self.create_subscription(MuscleActivation, ACTIVATION_INPUT_TOPIC, self._guarded(self._on_activation),
+                                     COMMAND_QOS)
         for name, transition in SERVICES.items():
             self.create_service(Trigger, f"/fes/{name}", self._service(name, transition))
-        self.create_timer(self.config.watchdog_timeout / 5.0, self._on_watchdog)
-        self.create_timer(1.0 / self.options.status_rate, lambda: self._publish(force=True))
+        self.create_timer(self.config.watchdog_timeout / 5.0, self._guarded(self._on_watchdog))
+        self.create_timer(1.0 / self.options.status_rate, self._guarded(self._on_status_timer))
         self.get_logger().info(
             f"{self.config.device.label}: {self.state.mode.name.lower()}, watchdog {self.config.watchdog_timeout:g} s, "
             f"channels {[(s.number, s.muscle) for s in self.config.channels if s.muscle]}")
@@ -74,6 +84,24 @@ class StimulatorNode(Node):
             parameter = self.get_parameter_or(name, Parameter(name, value=spec.default))
             values[name] = spec.default if parameter.type_ == Parameter.Type.NOT_SET else parameter.value
         return values
+
+    def _guarded(self, callback):
+        """callback, but a raised exception is logged (with its traceback) and the node goes on."""
+        @functools.wraps(callback)
+        def run(*args):
+            try:
+                return callback(*args)
+            except Exception as error:  # a failing callback is reported, never the end of the node
+                self._log_callback_failure(callback.__name__, error)
+        return run
+
+    def _log_callback_failure(self, what, error):
+        """Each callback's failure with its traceback; the same failure again at most once a second."""
+        text = f"{what} failed: {error!r}"
+        last_text, last_time = self._last_failure.get(what, ("", -1.0))
+        if text != last_text or time.monotonic() - last_time >= 1.0:
+            self._last_failure[what] = (text, time.monotonic())
+            self.get_logger().error(f"{text}\n{traceback.format_exc()}")
 
     def _now(self):
         return self.get_clock().now().nanoseconds * 1e-9
@@ -117,6 +145,9 @@ class StimulatorNode(Node):
         self._take(stim.apply_command(self.config, self.state, commands, self._now(), source=ACTIVATION_INPUT_TOPIC),
                    ACTIVATION_INPUT_TOPIC)
 
+    def _on_status_timer(self):
+        self._publish(force=True)
+
     def _on_watchdog(self):
         before = self.state.watchdog_stops
         self.state = stim.tick(self.config, self.state, self._now())
@@ -126,14 +157,18 @@ class StimulatorNode(Node):
 
     def _service(self, name, transition):
         def handle(request, response):
-            result = transition(self.config, self.state)
-            self.state = result.state
-            response.success, response.message = result.success, result.message
-            if result.success:
-                self.get_logger().info(f"/fes/{name}: {result.message}")
-            else:
-                self.get_logger().warning(f"/fes/{name} refused: {result.message}")
-            self._publish()
+            try:
+                result = transition(self.config, self.state)
+                self.state = result.state
+                response.success, response.message = result.success, result.message
+                if result.success:
+                    self.get_logger().info(f"/fes/{name}: {result.message}")
+                else:
+                    self.get_logger().warning(f"/fes/{name} refused: {result.message}")
+                self._publish()
+            except Exception as error:  # the caller still gets an answer, and the node goes on
+                self._log_callback_failure(f"/fes/{name}", error)
+                response.success, response.message = False, f"/fes/{name}: internal error {error!r}"
             return response
         return handle
 
@@ -171,39 +206,17 @@ class StimulatorNode(Node):
         for publisher in (self.status_publisher, self.activation_publisher):
             publisher.wait_for_all_acked(rclpy.duration.Duration(seconds=1.0))
 
+    def on_stop(self, reason):
+        """The runtime's stop hook (signal, end of run, another node failed): stop stimulation."""
+        self.stop_stimulation(reason)
+
+
+NODE_CLASS = StimulatorNode
+
 
 def main(argv=None):
-    """Run until SIGINT/SIGTERM, then stop stimulation, publish a final status and exit 0."""
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
-    received = []
-
-    def request_stop(signum, frame):
-        received.append(signal.Signals(signum).name)
-        stop.set()
-
-    signal.signal(signal.SIGINT, request_stop)
-    signal.signal(signal.SIGTERM, request_stop)
-    try:
-        node = StimulatorNode()
-    except (ValueError, rclpy.exceptions.ParameterException) as error:
-        print(f"{NODE_NAME}: {error}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        while not stop.is_set() and rclpy.ok():
-            try:
-                executor.spin_once(timeout_sec=0.05)
-            except Exception as error:  # a failing callback is reported, never the end of the node
-                node.get_logger().error(f"callback failed: {error!r}")
-    finally:
-        node.stop_stimulation(received[0] if received else "shutdown")
-        executor.remove_node(node)
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    """Run until SIGINT/SIGTERM (exit 0), then stop stimulation and publish a final status; bad parameters exit 2."""
+    return run_node(StimulatorNode, argv)
 
 
 if __name__ == "__main__":
