@@ -21,9 +21,11 @@ float64[] grf_cop_x              # centre of pressure on the floor, forward [m]
 float64[] grf_free_moment        # free moment about +z at the centre of pressure [N m]
 
 string[] contact_segment_names   # segments the contact model's springs hang from (r_foot, r_toe, l_foot, l_toe)
-float64[] contact_force_x        # the contact model's ground load on each along this reference, forward [N]
-float64[] contact_force_y        # the same, up [N]
-float64[] contact_moment         # its moment about the segment's proximal joint centre (ankle, toe joint) [N m]
+float64[] contact_force_x        # the contact model's ground force on each along this reference, forward [N]
+float64[] contact_force_y        # the same, up [N]; every force acts at its foot's ankle
+float64[] contact_moment         # its generalised force on the segment's angle [N m]: the moment of the segment's
+                                 # own load about its proximal joint (ankle, toe joint), for a foot plus
+                                 # (toe joint - ankle) x its toe's force
 
 float64 gait_phase               # position in the gait cycle, 0 at right heel strike, [0, 1)
 uint32 cycle_index               # which repetition of the cycle this sample belongs to, from 0

@@ -99,9 +99,9 @@ def test_gcd_with_a_boundary_layer_tracks_within_a_quarter_degree(vicon):
 
 
 def test_gcd_mismatched_controller_with_the_contact_model(vicon):
-    """Everything but the toes within 2 deg (measured: ankles 0.86, the rest 0.2); the toes 2.3 deg,
-    bounded at 3: with the wrong model the feet lag at push-off, so the toes leave the floor a few
-    ms late (docs/control.md section 9)."""
+    """Everything but the toes within 2 deg (measured: ankles 0.27, the rest 0.2); the toes 2.7 deg,
+    bounded at 3: with the wrong model the 10 g toes bounce on the floor when they leave it
+    (docs/control.md section 9)."""
     result = track(vicon, cycles=2, ground="model", plant_params=MOMENT_ANALYSIS_PLANT_FILE,
                    controller_params=MISMATCH)
     metrics = tracking_metrics(result)

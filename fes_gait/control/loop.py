@@ -11,8 +11,8 @@ from the trajectory's first frame (q, q' at t = 0). Ground:
   7.3.1), referred to the plant's ankles (`at_the_ankles`);
 * "model": the plant's Gilchrist & Winter contact acts. The controller takes, by default
   (ControllerModel.contact_loads "predicted"), the contact model's loads along the reference
-  (the trajectory's contact_loads: per foot and toe segment, at their proximal joints), so the
-  plant's floor acts as a spring-damper about the reference; or ("sensed") the contact forces
+  (the trajectory's contact_loads: per foot and toe segment, each force at the foot's ankle),
+  so the plant's floor acts as a spring-damper about the reference; or ("sensed") the contact forces
   the plant reports in its state (per foot force and centre of pressure, like force plates; at
   t = 0 the contact law at the initial state, since no step has run yet), referred to the
   plant's ankles. Sensed loads on the toe cannot be cancelled a control period late: the floor's

@@ -44,6 +44,7 @@ RELEASE_FORCE = 5.0  # N: below it an element's stiffness and damping fade out o
 # The segments the contact elements hang from; each frame's origin is its proximal joint (ankle, toe joint).
 CONTACT_SEGMENTS = ("r_foot", "r_toe", "l_foot", "l_toe")
 CONTACT_SEGMENT_INDEX = np.array([SEGMENT_INDEX[name] for name in CONTACT_SEGMENTS])
+CONTACT_SEGMENT_FEET = np.array([SEGMENT_INDEX[f"{name[0]}_foot"] for name in CONTACT_SEGMENTS])  # force at the ankle
 
 
 @njit(cache=True)
@@ -206,16 +207,19 @@ def ground_contact(model, q, qd):
 
 
 def contact_segment_loads(model, q, qd):
-    """The contact model's load on each of CONTACT_SEGMENTS (4, 3): F_x, F_y [N] and the moment [N m]
-    about the segment's proximal joint centre (its frame origin), i.e. the resultant of its elements."""
-    _, element_forces, _ = ground_contact(model, q, qd)
-    origins, trig = skeleton.frames(model, q)
-    arms = element_positions(model, q, (origins, trig)) - origins[model.contact.element_segments]
-    moments = arms[:, 0] * element_forces[:, 1] - arms[:, 1] * element_forces[:, 0]
+    """The contact model's load on each of CONTACT_SEGMENTS (4, 3): the force F_x, F_y [N] on the
+    segment and the generalised force [N m] on its angle, i.e. the moment of its own elements about
+    its proximal joint plus, for a foot, (toe joint - ankle) x its toe's force.
+
+    In absolute segment angles a force anywhere on a foot or its toe loads the segments above only
+    through the ankle, so these, applied with every force at the foot's ankle (segment_load_forces),
+    are the contact exactly, on any model: a controller with other segment lengths does not move
+    the toe's load along its own longer foot (as at_the_ankles does for force plates)."""
+    tau, element_forces, _ = ground_contact(model, q, qd)
     loads = np.zeros((len(CONTACT_SEGMENTS), 3))
     for row, segment in enumerate(CONTACT_SEGMENT_INDEX):
-        on = model.contact.element_segments == segment
-        loads[row] = [*element_forces[on].sum(axis=0), moments[on].sum()]
+        loads[row, :2] = element_forces[model.contact.element_segments == segment].sum(axis=0)
+        loads[row, 2] = tau[ROOT_DOFS + segment]
     return loads
 
 
@@ -231,27 +235,29 @@ def add_segment_load(parents, origins, segment, fx, fy, moment, cols, jx, jy, ta
 
 
 @njit(cache=True)
-def segment_loads_kernel(parents, origins, segments, loads, tau):
-    """Add to tau the generalised forces of loads (n, 3) = F_x, F_y, moment on segments (n,), each at the
-    segment's frame origin (add_segment_load); origins from skeleton.segment_origins_kernel."""
+def segment_loads_kernel(parents, origins, segments, feet, loads, tau):
+    """Add to tau the generalised forces of loads (n, 3) = F_x, F_y, generalised force on segments (n,)
+    (contact_segment_loads), each force at its foot's (feet (n,)) frame origin, the ankle
+    (add_segment_load); origins from skeleton.segment_origins_kernel."""
     cols = np.empty(skeleton.MAX_COLUMNS, dtype=np.int64)
     jx = np.empty(skeleton.MAX_COLUMNS)
     jy = np.empty(skeleton.MAX_COLUMNS)
     for row in range(segments.shape[0]):
         fx, fy, moment = loads[row, 0], loads[row, 1], loads[row, 2]
         if fx != 0.0 or fy != 0.0 or moment != 0.0:  # an unloaded (swing) segment adds nothing
-            add_segment_load(parents, origins, segments[row], fx, fy, moment, cols, jx, jy, tau)
+            add_segment_load(parents, origins, feet[row], fx, fy, 0.0, cols, jx, jy, tau)
+            tau[ROOT_DOFS + segments[row]] += moment
 
 
 def segment_load_forces(model, q, loads):
     """Generalised forces (12,) of loads (4, 3) on CONTACT_SEGMENTS (as `contact_segment_loads`): each
-    force acts at the segment's proximal joint centre of this model, with its moment on the segment."""
+    force at the ankle of its foot on this model, each generalised force on its segment's angle."""
     loads = np.ascontiguousarray(loads, dtype=float)
     if loads.shape != (len(CONTACT_SEGMENTS), 3) or not np.isfinite(loads).all():
         raise ValueError(f"contact loads must be finite, shape {(len(CONTACT_SEGMENTS), 3)}, got {loads.shape}")
     tau = np.zeros(N_COORDINATES)
     origins, _ = skeleton.frames(model, q)
-    segment_loads_kernel(model.segment_parents, origins, CONTACT_SEGMENT_INDEX, loads, tau)
+    segment_loads_kernel(model.segment_parents, origins, CONTACT_SEGMENT_INDEX, CONTACT_SEGMENT_FEET, loads, tau)
     return tau
 
 

@@ -2,8 +2,9 @@
 
 `reference_coordinates(reference, skeleton_model)` returns a `CoordinateTrajectory`: q, q', q''
 (N, 12) in joints.COORDINATES order at the reference's sample times. The ten segment angles and
-their derivatives are the reference's own, but for the floor rule's leg lifts below. The root, q[0:2] = the upper-body (Body) centre of
-mass, needs the skeleton geometry and comes from one of two rules (`root_source`):
+their derivatives are the reference's own, but for the floor rule's leg lifts below. The root,
+q[0:2] = the upper-body (Body) centre of mass, needs the skeleton geometry and comes from one of
+two rules (`root_source`):
 
 * "pelvis" (the reference has a measured pelvis translation, OpenSim pelvis_tx/ty): that is the
   origin of Delp's pelvis frame (the ASIS midpoint). In our pelvis frame (origin at the lumbar
@@ -207,7 +208,8 @@ def _leg_lifts(model, poses, shares, weight, support):
             posed = poses.copy()
             posed[:, ROOT_DOFS:] += changes
             joints = np.array([skeleton.joint_positions(model, pose) for pose in posed])
-            gradient = np.column_stack([joints[:, knee, 0] - joints[:, hip, 0], joints[:, ankle, 0] - joints[:, knee, 0]])
+            gradient = np.column_stack([joints[:, knee, 0] - joints[:, hip, 0],
+                                        joints[:, ankle, 0] - joints[:, knee, 0]])
             short = lifts[:, foot] - (joints[:, ankle, 1] - start)
             step = gradient * (short / np.maximum((gradient ** 2).sum(axis=1), MIN_LIFT_GRADIENT ** 2))[:, None]
             changes[:, thigh] += step[:, 0]

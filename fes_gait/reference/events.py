@@ -157,5 +157,6 @@ def toe_flat_weights(events, phases, ramp=STANCE_RAMP, toe_return=TOE_RETURN):
     """
     def flatness(since_strike, stance):
         since_off = since_strike - stance
-        return np.where(since_off < 0.0, _smooth_steps(since_strike / ramp), _smooth_steps(1.0 - since_off / toe_return))
+        return np.where(since_off < 0.0, _smooth_steps(since_strike / ramp),
+                        _smooth_steps(1.0 - since_off / toe_return))
     return _per_foot(events, phases, 0.0, flatness)
