@@ -12,7 +12,7 @@ from fes_gait.control.loop import answer_state
 from fes_gait.control.sliding_mode import SwitchingState
 from fes_gait.model.contact import CONTACT_SEGMENTS
 from fes_gait.model.joints import COORDINATES, JOINTS
-from fes_gait.model.session import CommandError, GroundReactionBuffer
+from fes_gait.model.session import CommandError, GroundReactionBuffer, values_in_order
 from fes_gait.reference.buffer import SampleBuffer, SampleNotAvailable
 
 GROUND_SOURCES = ("model", "measured", "none")
@@ -32,21 +32,8 @@ class ReferenceNotYet(LookupError):
 
 
 def _ordered(expected, names, values, field):
-    """values (in `names` order) in the `expected` order (a list); as given when the names are that order."""
-    names = list(names)
-    values = np.asarray(values, dtype=float)
-    if len(names) != len(values):
-        raise StreamInputError(f"{field}: {len(names)} names but {len(values)} values")
-    if names == expected:
-        mapped = values
-    else:
-        missing = [n for n in expected if n not in names]
-        if missing:
-            raise StreamInputError(f"{field}: missing {missing}")
-        mapped = values[[names.index(n) for n in expected]]
-    if not np.isfinite(mapped).all():  # the method: np.all's dispatch costs about 1 us a call
-        raise StreamInputError(f"{field}: not finite")
-    return mapped
+    """values in the `expected` order (session.values_in_order; names beyond it are ignored)."""
+    return values_in_order(expected, names, values, field, error=StreamInputError, extra_names=True)
 
 
 class StreamController:

@@ -217,8 +217,8 @@ class PlantSession:
     # --- inputs ---------------------------------------------------------------------------
     def take_moments(self, stamp_ns, joint_names, moments, residual_names=(), residuals=()):
         """Store a command; True when it answers the state the plant waits on (stamp == t_k)."""
-        values = _named(JOINT_ORDER, joint_names, moments, "joint_names/moments")
-        residual_values = (_named(RESIDUAL_ORDER, residual_names, residuals, "residual_names/residuals")
+        values = values_in_order(JOINT_ORDER, joint_names, moments, "joint_names/moments")
+        residual_values = (values_in_order(RESIDUAL_ORDER, residual_names, residuals, "residual_names/residuals")
                            if len(residual_names) else np.zeros(len(RESIDUALS)))
         if stamp_ns != self.stamp_ns():
             return False  # an answer to another instant (late, or a replay): not ours to apply
@@ -304,20 +304,22 @@ def stick_figure_lines(session):
     return lines
 
 
-def _named(order, names, values, field):
-    """A copy of values (in `names` order) in the `order` order (a list): the session holds on to it."""
+def values_in_order(order, names, values, field, *, error=CommandError, extra_names=False):
+    """A copy of values (given in `names` order) in `order` (a list), for a message's named arrays.
+
+    The usual case, names already in that order, is one list comparison. A wrong length, a missing
+    name, an unknown one (unless extra_names) or a non-finite value raises `error` naming `field`.
+    """
     names = list(names)
-    values = np.asarray(values, dtype=float)
+    values = np.array(values, dtype=float)
     if len(names) != len(values):
-        raise CommandError(f"{field}: {len(names)} names but {len(values)} values")
-    if names == order:
-        mapped = values.copy()
-    else:
+        raise error(f"{field}: {len(names)} names but {len(values)} values")
+    if names != order:
         missing = [n for n in order if n not in names]
-        unknown = [n for n in names if n not in order]
+        unknown = [] if extra_names else [n for n in names if n not in order]
         if missing or unknown:
-            raise CommandError(f"{field}: missing {missing}, unknown {unknown}")
-        mapped = values[[names.index(n) for n in order]]
-    if not np.isfinite(mapped).all():
-        raise CommandError(f"{field}: not finite: {dict(zip(order, mapped.tolist()))}")
-    return mapped
+            raise error(f"{field}: missing {missing}" + ("" if extra_names else f", unknown {unknown}"))
+        values = values[[names.index(n) for n in order]]
+    if not np.isfinite(values).all():  # the method: np.all's dispatch costs about 1 us a call
+        raise error(f"{field}: not finite: {dict(zip(order, values.tolist()))}")
+    return values
