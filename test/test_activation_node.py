@@ -38,17 +38,27 @@ class Probe(ProbeNode):
                         and self.node.count_publishers("/muscle/activation") > 0, 30.0, "activation_node")
 
     def state(self, stamp_ns, angles, names=JOINTS):
-        message = self.PlantState()
-        message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-        message.joint_names, message.joint_angles = list(names), [float(a) for a in angles]
-        message.joint_velocities = [0.0] * len(angles)
-        self.states.publish(message)
+        self.states.publish(state_message(self.PlantState, stamp_ns, angles, names))
 
     def control(self, stamp_ns, moments, names=JOINTS):
-        message = self.ControlMoments()
-        message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-        message.joint_names, message.moments = list(names), [float(m) for m in moments]
-        self.moments.publish(message)
+        self.moments.publish(control_message(self.ControlMoments, stamp_ns, moments, names))
+
+
+def state_message(message_type, stamp_ns, angles, names=JOINTS):
+    """A PlantState carrying what activation_node reads: joint angles (velocities zero)."""
+    message = message_type()
+    message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+    message.joint_names, message.joint_angles = list(names), [float(a) for a in angles]
+    message.joint_velocities = [0.0] * len(angles)
+    return message
+
+
+def control_message(message_type, stamp_ns, moments, names=JOINTS):
+    """A ControlMoments carrying joint moments."""
+    message = message_type()
+    message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+    message.joint_names, message.moments = list(names), [float(m) for m in moments]
+    return message
 
 
 

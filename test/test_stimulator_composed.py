@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from conftest import DATA, SUBJECT01_IK
 from ros_processes import unique_domain_id
+from test_activation_node import control_message, state_message
 from test_stimulator_node import CONFIG, REPO, Probe
 
 from fes_gait.activation.walks import opensim_moment_stream
@@ -32,17 +33,8 @@ class ComposedProbe(Probe):
         self.ControlMoments, self.PlantState = ControlMoments, PlantState
 
     def step(self, stamp_ns, angles, moments):
-        from fes_gait.model.joints import JOINTS
-
-        state, control = self.PlantState(), self.ControlMoments()
-        for message in (state, control):
-            message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-            message.joint_names = list(JOINTS)
-        state.joint_angles = [float(a) for a in angles]
-        state.joint_velocities = [0.0] * len(angles)
-        control.moments = [float(m) for m in moments]
-        self.states.publish(state)
-        self.moments.publish(control)
+        self.states.publish(state_message(self.PlantState, stamp_ns, angles))
+        self.moments.publish(control_message(self.ControlMoments, stamp_ns, moments))
 
 
 @pytest.fixture
