@@ -5,9 +5,10 @@ controller's step at zero error, every other control instant of the second cycle
 residual moment Mz, 20 Hz, and how it changes when one thing RRA may adjust changes: the trunk and
 pelvis centres of mass (1 cm), the leg and trunk masses (10 %, inertias alike), a constant trunk or
 pelvis tilt (1 deg). Then the least-squares combination of all of them, unbounded, as the best any
-such adjustment could do. Figures only; nothing is asserted. The time-varying trunk and pelvis
-angle corrections that residual reduction now makes go beyond this table
-(docs/residual_reduction.md).
+such adjustment could do. First, what Mz is made of: its split by segment
+(fes_gait.control.residual_parts) at its largest peaks, 20 Hz. Figures only; nothing is asserted.
+The time-varying trunk and pelvis angle corrections that residual reduction now makes go beyond
+this table (docs/residual_reduction.md).
 
     python benchmarks/rra_sensitivity.py
 """
@@ -18,9 +19,15 @@ import numpy as np
 from inputs import SUBJECT01  # first: it puts the checkout first on sys.path
 
 from fes_gait.control.metrics import lowpass_periodic  # noqa: E402
+from fes_gait.control.residual_parts import residual_moment_parts  # noqa: E402
 from fes_gait.control.residual_reduction import perfect_tracking_residuals  # noqa: E402
 from fes_gait.control.tracking import prepare_tracking  # noqa: E402
-from fes_gait.model.joints import N_COORDINATES, ROOT_DOFS, SEGMENT_INDEX  # noqa: E402
+from fes_gait.model.joints import (  # noqa: E402
+    N_COORDINATES,
+    ROOT_DOFS,
+    SEGMENT_INDEX,
+    SEGMENTS,
+)
 from fes_gait.model.session import GroundReactionBuffer  # noqa: E402
 
 LEGS = ("r_thigh", "l_thigh", "r_shank", "l_shank", "r_foot", "l_foot")
@@ -66,6 +73,35 @@ def tilt(segment, degrees):
     return offset
 
 
+def print_parts(setup, buffer, instants, rate, base):
+    """The 20 Hz residual moment's parts by segment at its three largest peaks (% of the cycle)."""
+    trajectory = setup.trajectory
+    loads = [buffer.at(int(round(trajectory.t[k] * 1e9))) for k in instants]
+    parts = residual_moment_parts(
+        setup.controller.skeleton,
+        trajectory.q[instants],
+        trajectory.qd[instants],
+        trajectory.qdd[instants],
+        [load.forces for load in loads],
+        [load.moments for load in loads],
+        [load.cop_x for load in loads],
+    )
+    filtered = {name: lowpass_periodic(part, rate) for name, part in parts.items()}
+    magnitude = np.abs(base)
+    peaks = [
+        k for k in range(len(base)) if magnitude[k] == magnitude[max(k - 25, 0) : k + 26].max()
+    ]
+    peaks = sorted(peaks, key=lambda k: -magnitude[k])[:3]
+    phase = (trajectory.t[instants] - trajectory.t[instants[0]]) / setup.reference.stride_time
+    print("root residual moment by segment (20 Hz, N m; Mz = the segments' sum less ground):")
+    print(f"{'% cycle':>9s} {'Mz':>7s} " + " ".join(f"{n:>7s}" for n in (*SEGMENTS, "ground")))
+    for k in sorted(peaks):
+        print(
+            f"{100 * phase[k]:9.1f} {base[k]:7.1f} "
+            + " ".join(f"{filtered[n][k]:7.1f}" for n in (*SEGMENTS, "ground"))
+        )
+
+
 def main():
     setup = prepare_tracking(SUBJECT01, cycles=2, ground="measured")
     buffer = GroundReactionBuffer()
@@ -80,6 +116,7 @@ def main():
         f"{np.abs(base).max():.1f} N m, "
         f"mean {base.mean():.1f} N m, peak without the mean {np.abs(varying).max():.1f} N m"
     )
+    print_parts(setup, buffer, instants, 1.0 / (setup.controller.period * EVERY), base)
     candidates = {
         "trunk centre of mass x +1 cm": (with_com(model, "body", [0.01, 0.0]), None),
         "trunk centre of mass y +1 cm": (with_com(model, "body", [0.0, 0.01]), None),
