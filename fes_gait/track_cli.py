@@ -293,6 +293,7 @@ def _track_reduced(args, inputs):
             if reduced.correction.root_shift is not None
             else 0.0
         ),
+        "root_height_shift_m": reduced.correction.root_height_shift_m,
         "angle_change": kinematic_change(reduced),
     }
     for label, result in (("before", reduced.first), ("after", reduced.result)):
@@ -329,7 +330,8 @@ def _track_reduced(args, inputs):
     print(
         f"residual reduction: mass {summary['mass_change_kg']:+.2f} kg, trunk centre of mass "
         f"{1000 * summary['trunk_com_shift_m']:+.1f} mm, root path up to "
-        f"{1000 * summary['root_shift_max_m']:.1f} mm; "
+        f"{1000 * summary['root_shift_max_m']:.1f} mm, root height "
+        f"{1000 * summary['root_height_shift_m']:+.1f} mm; "
         f"adjusted model {reduced.model_file}, kinematics {reduced.kinematics_file}"
     )
     change = summary["angle_change"]

@@ -28,7 +28,9 @@ analysed cycle of a tracking run give
   each angle, its velocity and acceleration (finite differences of the controller's own step at
   zero tracking error along the tracked trajectory, with the measured ground reactions); the total
   is scaled down to MAX_ANGLE_RMS_DEG RMS and MAX_ANGLE_PEAK_DEG peak per angle and for the lumbar
-  joint (trunk less pelvis).
+  joint (trunk less pelvis);
+* a constant root height change (residual_parts.floor_height_shift, bounded to
+  MAX_ROOT_HEIGHT_SHIFT_M) that stands the loaded feet on the floor where the loads were measured.
 Tracking is re-run on the adjusted model (plant and controller: it is the model of this subject)
 and root path a fixed ITERATIONS times, the corrections accumulating (the bounds hold on the
 totals).
@@ -47,21 +49,16 @@ from fes_gait.model.params import DEFAULT_MODEL_FILE
 MAX_MASS_FRACTION = 0.10  # of the subject's mass
 MAX_COM_SHIFT_M = 0.05  # trunk centre of mass shift
 MAX_ROOT_SHIFT_M = 0.02  # root path correction, largest displacement
-ANGLE_SEGMENTS = (
-    "body",
-    "pelvis",
-)  # segment angles the kinematic correction may change (trunk, pelvis)
+MAX_ROOT_HEIGHT_SHIFT_M = 0.10  # constant root height change standing the loaded feet on the floor
+# segment angles the kinematic correction may change (trunk, pelvis)
+ANGLE_SEGMENTS = ("body", "pelvis")
 MAX_ANGLE_RMS_DEG = 2.5  # per corrected angle, over the cycle
 MAX_ANGLE_PEAK_DEG = 5.0  # per corrected angle
 MAX_ANGLE_FREQUENCY_HZ = 6.0  # highest harmonic of the angle correction
 MOMENT_SCALE_NM = 30.0  # the issue's moment target and a force of 5 % body weight weigh alike
 FORCE_SCALE_FRACTION = 0.05
 RESPONSE_EVERY = 2  # control instants between the response samples (500 Hz, well above 20 Hz)
-FINITE_STEPS = (
-    1e-4,
-    1e-3,
-    1e-2,
-)  # rad, rad/s, rad/s^2: the angle, velocity and acceleration steps
+FINITE_STEPS = (1e-4, 1e-3, 1e-2)  # rad, rad/s, rad/s^2: angle, velocity, acceleration steps
 ITERATIONS = 8  # adjusted re-runs after the first tracking run
 TRUNK = "body"
 
@@ -72,13 +69,12 @@ class Correction:
 
     mass_change_kg: float = 0.0
     trunk_com_shift_m: float = 0.0
-    root_shift: object = (
-        None  # (n, 2) root x, y displacement [m] over the analysed cycle's phase, or None
-    )
+    # (n, 2) root x, y displacement [m] over the analysed cycle's phase, or None
+    root_shift: object = None
     root_phase: object = None  # (n,) its phase times [s] from the cycle start
-    angle_shift: object = (
-        None  # (n, len(ANGLE_SEGMENTS)) segment angle changes [rad] at root_phase, or None
-    )
+    # (n, len(ANGLE_SEGMENTS)) segment angle changes [rad] at root_phase, or None
+    angle_shift: object = None
+    root_height_shift_m: float = 0.0  # constant, residual_parts.floor_height_shift
 
 
 def periodic_double_integral(accelerations, period):
@@ -112,7 +108,7 @@ ANGLE_COLUMNS = tuple(ROOT_DOFS + SEGMENT_INDEX[name] for name in ANGLE_SEGMENTS
 
 def shifted_trajectory(trajectory, correction, stride_time, start):
     """The CoordinateTrajectory with the correction's periodic root displacement and angle changes
-    added (q, q', q'')."""
+    added (q, q', q''), and its constant root height change."""
     shifts = [
         (columns, shift)
         for columns, shift in (
@@ -121,8 +117,10 @@ def shifted_trajectory(trajectory, correction, stride_time, start):
         )
         if shift is not None
     ]
+    q, qd, qdd = trajectory.q.copy(), trajectory.qd.copy(), trajectory.qdd.copy()
+    q[:, 1] += correction.root_height_shift_m
     if not shifts:
-        return trajectory
+        return dataclasses.replace(trajectory, q=q)
     period = stride_time
     n = len(correction.root_phase)
     omega = 2.0 * np.pi * np.fft.rfftfreq(n, d=period / n)
@@ -132,7 +130,6 @@ def shifted_trajectory(trajectory, correction, stride_time, start):
     weights[0] = 1.0 / n
     if n % 2 == 0:
         weights[-1] = 1.0 / n
-    q, qd, qdd = trajectory.q.copy(), trajectory.qd.copy(), trajectory.qdd.copy()
     for columns, shift in shifts:
         spectrum = np.fft.rfft(shift, axis=0)
         for array, factor in ((q, 1.0), (qd, 1j * omega), (qdd, -(omega**2))):
@@ -236,9 +233,8 @@ def angle_path_shift(result, buffer, previous=None):
     weights = np.array([1.0 / force_scale, 1.0 / force_scale, 1.0 / MOMENT_SCALE_NM])
     columns, targets = [], np.concatenate([np.zeros(2 * len(rows)), -moment[rows] * weights[2]])
     for a in range(len(ANGLE_COLUMNS)):
-        for (
-            wave
-        ) in derivatives:  # cos, then sin: the value, velocity and acceleration of each harmonic
+        # cos, then sin: the value, velocity and acceleration of each harmonic
+        for wave in derivatives:
             change = sum(
                 response[:, :, a, order, None] * wave[order][rows, None, :] for order in range(3)
             )
@@ -246,9 +242,7 @@ def angle_path_shift(result, buffer, previous=None):
                 (change * weights[None, :, None]).transpose(1, 0, 2).reshape(3 * len(rows), -1)
             )
     matrix = np.concatenate(columns, axis=1)
-    waves = np.concatenate(
-        [np.cos(angle), np.sin(angle)], axis=1
-    )  # (n, 2h): one angle's harmonics
+    waves = np.concatenate([np.cos(angle), np.sin(angle)], axis=1)  # (n, 2h) per angle
     before = (
         np.zeros(matrix.shape[1])
         if previous is None
@@ -257,9 +251,8 @@ def angle_path_shift(result, buffer, previous=None):
     normal, right = matrix.T @ matrix, matrix.T @ targets
     scale = np.trace(normal) / matrix.shape[1]
 
-    def total(
-        penalty,
-    ):  # least squares with the total's size penalised: the best change within the bounds
+    # least squares with the total's size penalised: the best change within the bounds
+    def total(penalty):
         change = np.linalg.solve(
             normal + penalty * scale * np.eye(len(before)), right - penalty * scale * before
         )
@@ -271,14 +264,10 @@ def angle_path_shift(result, buffer, previous=None):
     if not np.allclose(bounded_angles(total(10.0**low)), total(10.0**low)):
         for _ in range(40):
             middle = 0.5 * (low + high)
-            low, high = (
-                (low, middle)
-                if np.allclose(bounded_angles(total(10.0**middle)), total(10.0**middle))
-                else (middle, high)
-            )
+            within = np.allclose(bounded_angles(total(10.0**middle)), total(10.0**middle))
+            low, high = (low, middle) if within else (middle, high)
         low = high
-    shift = total(10.0**low)
-    return bounded_angles(shift)
+    return bounded_angles(total(10.0**low))
 
 
 def write_kinematics(path, trajectory):
@@ -405,6 +394,7 @@ def reduce_residuals(
     model_params: the starting skeleton file (None: the plant file's, else the default);
     kinematics: correct the root path and the trunk and pelvis angles too (else mass and trunk
     centre of mass only)."""
+    from fes_gait.control.residual_parts import floor_height_shift
     from fes_gait.control.tracking import prepare_tracking, track
     from fes_gait.model.session import GroundReactionBuffer
 
@@ -420,13 +410,16 @@ def reduce_residuals(
     correction = Correction()
     history = [(correction, mean_cycle_residuals(result))]
     start = (first.reference.cycles - 1) * first.reference.stride_time
-    buffer = (
-        GroundReactionBuffer()
-    )  # the measured ground reactions, for the angles' residual response
+    # the measured ground reactions, for the floor height and the angles' residual response
+    buffer = GroundReactionBuffer()
     if kinematics:
         buffer.add_stream(
             prepare_tracking(reference, subject_model=model_params, **track_options).stream
         )
+        height = np.clip(
+            floor_height_shift(first, buffer), *(np.array([-1, 1]) * MAX_ROOT_HEIGHT_SHIFT_M)
+        )
+        correction = Correction(root_height_shift_m=float(height))
     for _ in range(iterations):
         correction = corrected(
             correction, history[-1][1], result.plant_model.skeleton, subject_mass
