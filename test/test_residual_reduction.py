@@ -13,12 +13,14 @@ import yaml
 
 from conftest import SUBJECT01_IK
 from fes_gait.control.metrics import tracking_metrics
+from fes_gait.control.residual_parts import floor_height_shift
 from fes_gait.control.residual_reduction import (
     ANGLE_COLUMNS,
     MAX_ANGLE_PEAK_DEG,
     MAX_ANGLE_RMS_DEG,
     MAX_COM_SHIFT_M,
     MAX_MASS_FRACTION,
+    MAX_ROOT_HEIGHT_SHIFT_M,
     MAX_ROOT_SHIFT_M,
     Correction,
     adjusted_model_data,
@@ -103,6 +105,38 @@ def test_the_root_path_is_the_periodic_double_integral_and_reaches_every_cycle()
     assert MAX_ROOT_SHIFT_M == 0.02
 
 
+def test_a_root_height_change_alone_lowers_the_root_and_nothing_else():
+    trajectory = CoordinateTrajectory(
+        t=np.linspace(0.0, 1.0, 11),
+        q=np.ones((11, 12)),
+        qd=np.full((11, 12), 2.0),
+        qdd=np.full((11, 12), 3.0),
+        root_source="pelvis",
+        forward_speed=0.0,
+        data_speed=None,
+        notes=(),
+        contact_loads=None,
+        adaptation=None,
+    )
+    shifted = shifted_trajectory(trajectory, Correction(root_height_shift_m=-0.05), 1.0, 0.0)
+    expected = np.ones((11, 12))
+    expected[:, 1] -= 0.05
+    np.testing.assert_allclose(shifted.q, expected)
+    np.testing.assert_array_equal(shifted.qd, trajectory.qd)
+    np.testing.assert_array_equal(shifted.qdd, trajectory.qdd)
+
+
+def test_subject01_loaded_feet_stand_on_the_floor_after_the_root_height_change(reduced):
+    buffer = GroundReactionBuffer()
+    buffer.add_stream(prepare_tracking(SUBJECT01_IK, ground="measured").stream)
+    # before: the measured pelvis height stands the model's loaded feet well above the floor
+    # (75 mm measured, docs/residual_reduction.md)
+    assert floor_height_shift(reduced.first, buffer) < -0.03
+    height = reduced.correction.root_height_shift_m
+    assert -MAX_ROOT_HEIGHT_SHIFT_M <= height < -0.03
+    assert floor_height_shift(reduced.result, buffer) == pytest.approx(0.0, abs=0.005)
+
+
 def test_angle_changes_are_scaled_to_their_rms_and_peak_limits():
     phase = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
     shift = np.column_stack([np.radians(20.0) * np.sin(phase), np.radians(1.0) * np.sin(phase)])
@@ -179,7 +213,7 @@ def test_subject01_angle_corrections_stay_within_limits_and_the_residual_moment_
         reduced.result.trajectory.q[:, others], reduced.first.trajectory.q[:, others]
     )
     after = tracking_metrics(reduced.result)
-    # measured 45.2 N m (docs/residual_reduction.md) from 99.1 N m; 79.9 N m without the angle
+    # measured 44.0 N m (docs/residual_reduction.md) from 99.1 N m; 79.9 N m without the angle
     # corrections
     assert after["residual_peak_moment_Nm"] < 50.0
     summary = kinematic_change(reduced)
