@@ -43,6 +43,21 @@ from fes_gait.reference.coordinates import CoordinateTrajectory
 PLANTED_MASS_FRACTION, PLANTED_COM_SHIFT_M = 0.08, 0.03
 
 
+def coordinate_trajectory(t, q, qd, qdd):
+    return CoordinateTrajectory(
+        t=t,
+        q=q,
+        qd=qd,
+        qdd=qdd,
+        root_source="pelvis",
+        forward_speed=0.0,
+        data_speed=None,
+        notes=(),
+        contact_loads=None,
+        adaptation=None,
+    )
+
+
 @pytest.fixture(scope="module")
 def reduced(tmp_path_factory):
     return reduce_residuals(
@@ -82,18 +97,7 @@ def test_the_root_path_is_the_periodic_double_integral_and_reaches_every_cycle()
 
     t = np.arange(3 * n) * period / n
     zeros = np.zeros((3 * n, 12))
-    trajectory = CoordinateTrajectory(
-        t=t,
-        q=zeros,
-        qd=zeros,
-        qdd=zeros,
-        root_source="pelvis",
-        forward_speed=0.0,
-        data_speed=None,
-        notes=(),
-        contact_loads=None,
-        adaptation=None,
-    )
+    trajectory = coordinate_trajectory(t, zeros, zeros, zeros)
     shifted = shifted_trajectory(
         trajectory, Correction(root_shift=shift, root_phase=phase), period, start=period
     )
@@ -106,17 +110,11 @@ def test_the_root_path_is_the_periodic_double_integral_and_reaches_every_cycle()
 
 
 def test_a_root_height_change_alone_lowers_the_root_and_nothing_else():
-    trajectory = CoordinateTrajectory(
-        t=np.linspace(0.0, 1.0, 11),
-        q=np.ones((11, 12)),
-        qd=np.full((11, 12), 2.0),
-        qdd=np.full((11, 12), 3.0),
-        root_source="pelvis",
-        forward_speed=0.0,
-        data_speed=None,
-        notes=(),
-        contact_loads=None,
-        adaptation=None,
+    trajectory = coordinate_trajectory(
+        np.linspace(0.0, 1.0, 11),
+        np.ones((11, 12)),
+        np.full((11, 12), 2.0),
+        np.full((11, 12), 3.0),
     )
     shifted = shifted_trajectory(trajectory, Correction(root_height_shift_m=-0.05), 1.0, 0.0)
     expected = np.ones((11, 12))
