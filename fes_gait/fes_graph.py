@@ -182,7 +182,7 @@ def run_fes_ros(
         raise RosRunError(f"the FES graph failed (logs in {work_dir / 'logs'})")
     run = run_from_bag(bag_dir, setup, wall)
     stimulator_config, _ = load_parameters_file(stimulator_params or DEFAULT_STIMULATOR_FILE)
-    record = fes_record_from_bag(bag_dir, setup, fes, stimulator_config)
+    record = fes_record_from_bag(bag_dir, setup, fes, stimulator_config, len(run.t))
     result = result_of(setup, run)
     parameters = dict(
         result.parameters,
@@ -192,10 +192,11 @@ def run_fes_ros(
     return FesResult(dataclasses.replace(result, parameters=parameters), record)
 
 
-def fes_record_from_bag(bag_dir, setup, fes, stimulator_config):
-    """The FesRecord of a lockstep FES graph's recording: per control instant, the stimulator's
-    status that answered its command (the first status carrying its stamp, what the plant took) and
-    the plant's gait events. The controller's deficit is not on the contract's topics (NaN)."""
+def fes_record_from_bag(bag_dir, setup, fes, stimulator_config, count):
+    """The FesRecord of a lockstep FES graph's recording: per control instant of the run's first
+    `count` (fewer than the reference's when the patient fell), the stimulator's status that
+    answered its command (the first status carrying its stamp, what the plant took) and the
+    plant's gait events. The controller's deficit is not on the contract's topics (NaN)."""
     reader = BagReader(bag_dir)
     answers, events = {}, {}
     for message in reader.messages([STATUS_TOPIC, GAIT_EVENTS_TOPIC]):
@@ -207,7 +208,7 @@ def fes_record_from_bag(bag_dir, setup, fes, stimulator_config):
                 decoded.header.stamp.sec * 1_000_000_000 + decoded.header.stamp.nanosec, decoded
             )
     period = setup.controller.period
-    stamps = [nanoseconds(k * period) for k in range(len(setup.stream.t))]
+    stamps = [nanoseconds(k * period) for k in range(count)]
     missing = [s for s in stamps if s not in answers or s not in events]
     if missing:
         raise RosRunError(
@@ -215,7 +216,6 @@ def fes_record_from_bag(bag_dir, setup, fes, stimulator_config):
             f"{len(missing)} of {len(stamps)} states (first at t = {missing[0] * 1e-9:.4f} s)"
         )
     numbers = [channel.number for channel in stimulator_config.channels]
-    count = len(stamps)
     rows = {
         name: np.zeros((count, len(numbers)))
         for name in ("current_ma", "pulse_width_us", "frequency_hz")

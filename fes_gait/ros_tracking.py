@@ -158,6 +158,8 @@ def run_ros(
 
 
 def run_from_bag(bag_dir, setup, wall_time):
+    """The TrackingRun of a recording. A patient's fall (the plant's last PatientReport says
+    `fell`) ends the run at the state the falling period started from, as the library loop's."""
     reader = BagReader(bag_dir)
     states, commands = {}, {}
     for message in reader.messages([STATE_TOPIC, MOMENTS_TOPIC]):
@@ -165,8 +167,15 @@ def run_from_bag(bag_dir, setup, wall_time):
         stamp = decoded.header.stamp.sec * 1_000_000_000 + decoded.header.stamp.nanosec
         (states if message.topic == STATE_TOPIC else commands).setdefault(stamp, decoded)
     period = setup.controller.period
-    count = len(setup.stream.t)
-    stamps = [nanoseconds(k * period) for k in range(count)]
+    stamps = [nanoseconds(k * period) for k in range(len(setup.stream.t))]
+    patient, fall_time = (
+        (None, None)
+        if setup.patient is None
+        else patient_record_from_bag(reader, bag_dir, stamps)
+    )
+    if fall_time is not None:
+        stamps = stamps[: len(patient["residuals"])]
+    count = len(stamps)
     missing = [s for s in stamps if s not in states or s not in commands]
     if missing:
         raise RosRunError(
@@ -184,7 +193,6 @@ def run_from_bag(bag_dir, setup, wall_time):
         return np.array([np.asarray(getattr(row, field), dtype=float) for row in rows])
 
     moments = column(command_rows, "moments")
-    patient = None if setup.patient is None else patient_record_from_bag(reader, bag_dir, stamps)
     ground = np.stack(
         [
             column(state_rows, "grf_force_x"),
@@ -209,20 +217,25 @@ def run_from_bag(bag_dir, setup, wall_time):
         wall_time=wall_time,
         final_state=None,
         patient=patient,
+        fall_time_s=fall_time,
     )
 
 
 def patient_record_from_bag(reader, bag_dir, stamps):
-    """The run's patient record (TrackingRun.patient) from the plant's PatientReport messages: one
-    per control period, stamped with the state it starts from, so every instant but the last has
-    one (the recorder repeats the last row there, as the library loop's does)."""
+    """(the run's patient record (TrackingRun.patient), the fall time [s] or None) from the
+    plant's PatientReport messages: one per control period, stamped with the state it starts
+    from, so every instant but the last has one (the recorder repeats the last row there, as the
+    library loop's does). A report that says `fell` is the run's last period: the run ends at its
+    state, which has a report too (the library loop records the falling period's)."""
     reports = {}
     for message in reader.messages([PATIENT_TOPIC]):
         decoded = reader.decode(message)
         reports.setdefault(
             decoded.header.stamp.sec * 1_000_000_000 + decoded.header.stamp.nanosec, decoded
         )
-    periods = stamps[:-1]
+    falls = [k for k, stamp in enumerate(stamps) if stamp in reports and reports[stamp].fell]
+    fall_time = None if not falls else float(reports[stamps[falls[0]]].fall_time)
+    periods = stamps[:-1] if not falls else stamps[: falls[0] + 1]
     missing = [s for s in periods if s not in reports]
     if missing or not periods:
         raise RosRunError(
@@ -243,4 +256,4 @@ def patient_record_from_bag(reader, bag_dir, stamps):
     )
     for k, stamp in enumerate(periods):
         recorder.add(k, reports[stamp])
-    return recorder.arrays(len(stamps))
+    return recorder.arrays(len(stamps) if not falls else len(periods)), fall_time

@@ -11,6 +11,9 @@ model is no safe fallback); a missing stimulation answer is logged, counted and 
 Real time: once a command answers the initial state, a wall timer (a tick per control period)
 steps the plant to the wall clock with the latest command held; with timing_file it records the
 state-to-command latency and the missed periods (fes_gait.loop_timing).
+A patient's fall (FallDetected) ends the run as in the library loop: the falling period's
+/gait/patient report says `fell` and when, and the node finishes (no error); without a patient a
+fall is a plant failure.
 Muscle excitations (/muscle/excitation or the stimulator's /fes/applied_activation) and, in
 measured-ground mode, the reference's ground reactions are held/looked up by time.
 On the contact model it also publishes, with every state, /gait/events: the foot switches and
@@ -41,7 +44,7 @@ from fes_gait.fes import gait_events
 from fes_gait.fes.delivery import delivery
 from fes_gait.lockstep import Lockstep, Pace, PacingRules
 from fes_gait.model.joints import COORDINATES, JOINTS, RESIDUALS
-from fes_gait.model.plant import PlantStateError
+from fes_gait.model.plant import FallDetected, PlantStateError
 from fes_gait.model.plant_config import PlantOptions
 from fes_gait.model.session import (
     CommandError,
@@ -456,6 +459,17 @@ class GaitSimNode(Node):
         start = self.session.t
         try:
             self.session.advance()
+        except FallDetected as fall:
+            if self.patient_pub is None:  # a healthy plant that falls is a failure
+                self._fail(f"plant stopped: {fall}")
+                return
+            self._publish_patient_report(start, fall_time=fall.t)
+            self.get_logger().warning(
+                f"the patient fell at t = {fall.t:.4f} s: the run ends there, as the library "
+                f"loop's ({fall})"
+            )
+            self.finished = True
+            return
         except (PlantStateError, CommandError) as error:
             self._fail(f"plant stopped: {error}")
             return
@@ -635,9 +649,9 @@ class GaitSimNode(Node):
         self.pacer.published(self._wall(), self.session.stamp_ns())
 
     # --- outputs ------------------------------------------------------------------------------
-    def _publish_patient_report(self, start):
+    def _publish_patient_report(self, start, fall_time=None):
         """The period's PatientReport, stamped with the state it started from (the command's
-        stamp)."""
+        stamp); fall_time: the patient fell in it (the run's last report)."""
         report, patient = self.session.patient_report, self.session.patient
         message = PatientReport()
         message.header.stamp = stamp_from_seconds(start)
@@ -649,6 +663,8 @@ class GaitSimNode(Node):
         message.capacity_upper = patient.upper_Nm.tolist()
         for name in PATIENT_RECORD:
             setattr(message, name, np.asarray(getattr(report, name), dtype=float).tolist())
+        message.fell = fall_time is not None
+        message.fall_time = 0.0 if fall_time is None else float(fall_time)
         self.patient_pub.publish(message)
 
     def _publish_state(self):

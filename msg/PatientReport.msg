@@ -21,3 +21,7 @@ float64[] stimulation_excitation # after delay and fatigue
 float64[] fitness                # 1 = fresh
 float64[] charge_uc              # per pulse phase, as delivered this period [uC]
 float64[] frequency_hz           # [Hz]
+
+float64[] orthosis_moments       # [N m] the profile's orthosis's passive joint moments applied (joint_names order)
+bool fell                        # the patient fell in this period: the run ends with this report
+float64 fall_time                # [s] when (the upper body's centre of mass below fall_height); 0 if not fell

@@ -473,6 +473,12 @@ class PlantSession:
                     residuals,
                     excitation,
                     self.state.muscle_state.fibre_velocity,
+                    joint_state=None
+                    if self.patient.orthosis is None
+                    else (
+                        joint_angles(self.state.q[ROOT_DOFS:]),
+                        joint_angles(self.state.qd[ROOT_DOFS:]),
+                    ),
                 )
             )
         residual_forces = (

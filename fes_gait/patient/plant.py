@@ -15,6 +15,9 @@ With a patient the plant's 94 muscles act (strengths scaled by the profile), and
   the root), which no muscle or arm produces, and clipping the chatter itself would cut its mean,
   i.e. take away moment the person does have. Unlimited joints pass unchanged (the thesis's ideal
   actuators), so a profile without limits is the moment-driven plant exactly;
+* an orthosis the profile names adds its passive joint moments (springs and hinge stops,
+  `orthosis_moments`, on the joint angles and velocities of the state the period starts from) to
+  the voluntary ones; they are reported apart, never counted as the patient's;
 * each muscle's excitation is the sum, clipped to [0, 1], of
   - the voluntary excitation sent to it (/muscle/excitation), capped by the profile's voluntary
     drive;
@@ -73,6 +76,7 @@ class PatientModel:
     limited_joints: np.ndarray  # (9,) bool: a finite capacity either way (lagged, then clipped)
     support_limited: bool
     lag_weight: float  # 1 - exp(-period / MUSCLE_LAG_S)
+    orthosis: object = None  # the profile's Orthosis, None: none worn
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -101,6 +105,7 @@ class PatientReport:
     charge_uc: np.ndarray  # (S,) per pulse, as delivered this period
     frequency_hz: np.ndarray  # (S,)
     spastic_excitation: np.ndarray  # (M,)
+    orthosis_moments: np.ndarray  # (9,) N m the orthosis applied (zeros without one)
 
 
 def scaled_muscle_model(muscle_model, profile):
@@ -167,6 +172,7 @@ def patient_model(profile, plant_model, period_s):
         limited_joints=_readonly(np.isfinite(lower) | np.isfinite(upper)),
         support_limited=bool(np.isfinite(support)),
         lag_weight=float(-np.expm1(-period_s / MUSCLE_LAG_S)),
+        orthosis=profile.orthosis,
     )
 
 
@@ -240,16 +246,43 @@ def limited_support(model, residuals):
     return applied, residuals - applied
 
 
-def patient_inputs(model, state, moments, residuals, voluntary_excitation, fibre_velocity):
+def orthosis_moments(orthosis, angles, velocities):
+    """(9,) [N m] an orthosis's passive joint moments at joint angles and velocities (9,) [rad,
+    rad/s]: its springs about neutral, and beyond a hinge stop a stiff spring with damping (the
+    damping only resists moving further past the stop, so a stop never pulls the joint back
+    in)."""
+    angles = np.asarray(angles, dtype=float)
+    velocities = np.asarray(velocities, dtype=float)
+    below = np.minimum(angles - orthosis.lower, 0.0)  # <= 0 past the lower stop
+    above = np.maximum(angles - orthosis.upper, 0.0)  # >= 0 past the upper stop
+    stop = -orthosis.stop_stiffness * (below + above)
+    pressing = ((below < 0) & (velocities < 0)) | ((above > 0) & (velocities > 0))
+    damping = np.where(pressing, -orthosis.stop_damping * velocities, 0.0)
+    spring = np.where(
+        np.isfinite(orthosis.neutral), -orthosis.stiffness * (angles - orthosis.neutral), 0.0
+    )
+    return spring + stop + damping
+
+
+def patient_inputs(
+    model, state, moments, residuals, voluntary_excitation, fibre_velocity, joint_state=None
+):
     """One control period: (joint moments, residuals, excitation (M,)) for the plant, the new
     PatientState and the PatientReport. voluntary_excitation: (M,) or None; fibre_velocity: the
-    muscle state's (M,) at the period's start."""
+    muscle state's (M,) at the period's start; joint_state: its (joint angles, joint velocities)
+    (9,) each, needed with an orthosis."""
     moments = np.asarray(moments, dtype=float)
     residuals = np.asarray(residuals, dtype=float)
     lagged_moments = _lagged(state.lagged_moments, moments, model.lag_weight)
     lagged_residuals = _lagged(state.lagged_residuals, residuals, model.lag_weight)
     demand = np.where(model.limited_joints, lagged_moments, moments)
     voluntary = np.clip(demand, model.lower_Nm, model.upper_Nm)
+    if model.orthosis is None:
+        orthosis = np.zeros_like(voluntary)
+    elif joint_state is None:
+        raise ValueError("a patient with an orthosis needs the joint state (joint_state)")
+    else:
+        orthosis = orthosis_moments(model.orthosis, *joint_state)
     support, clipped_support = limited_support(
         model, lagged_residuals if model.support_limited else residuals
     )
@@ -272,6 +305,7 @@ def patient_inputs(model, state, moments, residuals, voluntary_excitation, fibre
         state.charge_uc,
         state.frequency_hz,
         spastic,
+        orthosis,
     )
     new_state = dataclasses.replace(
         state,
@@ -279,7 +313,7 @@ def patient_inputs(model, state, moments, residuals, voluntary_excitation, fibre
         lagged_moments=lagged_moments,
         lagged_residuals=lagged_residuals,
     )
-    return voluntary, support, excitation, new_state, report
+    return voluntary + orthosis, support, excitation, new_state, report
 
 
 __all__ = [
@@ -295,4 +329,5 @@ __all__ = [
     "patient_inputs",
     "spastic_excitation",
     "limited_support",
+    "orthosis_moments",
 ]

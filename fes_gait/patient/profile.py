@@ -16,13 +16,22 @@ A profile is data (docs/patients.md gives each value's source or names it an ass
     support_pct_bw: 0.0                            # cap on the root residuals; null = unlimited
     support_moment_arm_m: 0.3                      # the residual moment's cap
                                                    # = cap force x this arm
+    orthosis:                                      # passive joint elements worn (none if absent)
+      device: "bilateral knee-ankle-foot orthoses"   # text, with its source in `sources`
+      stop_stiffness_Nm_per_deg: 20.0              # the hinge stops' stiffness (default 20)
+      stop_damping_Nm_s_per_deg: 0.5               # their damping, beyond a stop (default 0.5)
+      joints:                                      # per joint; any key may be left out
+        r_knee: {min_deg: 0.0, max_deg: 0.0}       # a locked knee (both stops at full extension)
+        r_ankle: {min_deg: -10.0, max_deg: null, neutral_deg: 0.0, stiffness_Nm_per_deg: 0.5}
 
 Directions: "flexion" is the positive joint moment of fes_gait.model.joints (hip, knee and lumbar
 flexion, ankle dorsiflexion, toe extension), "extension" the negative one. A joint not named is
 unlimited in both directions. Spasticity's stretch reflex excites a muscle by
 stretch_gain x (lengthening velocity in optimal fibre lengths per second - velocity_threshold),
 above the threshold (a velocity-dependent stretch reflex, Lance 1980's definition of spasticity),
-plus the tonic excitation, whatever the muscle's strength.
+plus the tonic excitation, whatever the muscle's strength. An orthosis's joint element is a spring
+of stiffness_Nm_per_deg about neutral_deg plus stops (stiff spring and damper) below min_deg and
+above max_deg (null: no stop at that end); min_deg == max_deg is a locked hinge.
 
 `load_patient(name_or_file)` reads config/patients/NAME.yaml or a path; every error is a
 PatientFileError naming the file and the field.
@@ -52,11 +61,38 @@ KEYS = (
     "stimulable",
     "support_pct_bw",
     "support_moment_arm_m",
+    "orthosis",
     "sources",
     "assumptions",
 )
 REQUIRED = ("name", "description")
 DEFAULT_SUPPORT_MOMENT_ARM_M = 0.3
+ORTHOSIS_KEYS = ("device", "stop_stiffness_Nm_per_deg", "stop_damping_Nm_s_per_deg", "joints")
+ORTHOSIS_JOINT_KEYS = ("min_deg", "max_deg", "neutral_deg", "stiffness_Nm_per_deg")
+# a metal hinge stop with its straps and soft tissue, and its damping: assumptions
+# (docs/patients.md section 1)
+DEFAULT_STOP_STIFFNESS_NM_PER_DEG = 20.0
+DEFAULT_STOP_DAMPING_NM_S_PER_DEG = 0.5
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Orthosis:
+    """Passive joint elements (arrays (9,) in joints.JOINTS order, radians and N m): a spring about
+    `neutral` plus stops below `lower` / above `upper` (-inf / inf: none)."""
+
+    device: str
+    lower: np.ndarray
+    upper: np.ndarray
+    neutral: np.ndarray
+    stiffness: np.ndarray  # N m/rad about neutral
+    stop_stiffness: float  # N m/rad beyond a stop
+    stop_damping: float  # N m s/rad beyond a stop
+
+    @property
+    def joints(self):
+        """The joints it acts on (a stop or a spring)."""
+        acts = np.isfinite(self.lower) | np.isfinite(self.upper) | (self.stiffness > 0)
+        return tuple(joint for joint, on in zip(JOINTS, acts) if on)
 
 
 class PatientFileError(ValueError):
@@ -88,6 +124,7 @@ class PatientProfile:
     support_moment_arm_m: float
     sources: MappingProxyType
     assumptions: tuple
+    orthosis: Orthosis = None  # None: none worn
 
     @property
     def has_limits(self):
@@ -97,6 +134,7 @@ class PatientProfile:
             np.isfinite(self.capacity_flexion_Nm_per_kg).any()
             or np.isfinite(self.capacity_extension_Nm_per_kg).any()
             or math.isfinite(self.support_pct_bw)
+            or self.orthosis is not None
         )
 
     def capacity_Nm(self, mass_kg):
@@ -173,6 +211,7 @@ def profile_from_mapping(data, path, muscle_names):
         ),
         sources=MappingProxyType(reader.text_mapping(data, "sources")),
         assumptions=tuple(reader.text_list(data, "assumptions")),
+        orthosis=reader.orthosis(data.get("orthosis")),
     )
 
 
@@ -271,6 +310,58 @@ class _Reader:
                 ),
             )
         return MappingProxyType(result)
+
+    def orthosis(self, entry):
+        if entry is None:
+            return None
+        if not isinstance(entry, dict) or set(entry) - set(ORTHOSIS_KEYS):
+            self.fail("orthosis", f"expected a mapping with {', '.join(ORTHOSIS_KEYS)}")
+        if not isinstance(entry.get("device"), str) or not entry["device"].strip():
+            self.fail("orthosis.device", "required text (what is worn)")
+        joints = entry.get("joints")
+        if not isinstance(joints, dict) or not joints:
+            self.fail("orthosis.joints", "expected a mapping of joints")
+        lower, upper = np.full(N_JOINTS, -math.inf), np.full(N_JOINTS, math.inf)
+        neutral, stiffness = np.zeros(N_JOINTS), np.zeros(N_JOINTS)
+        for joint, values in joints.items():
+            field = f"orthosis.joints.{joint}"
+            if joint not in JOINTS:
+                self.fail(field, f"unknown joint (one of {', '.join(JOINTS)})")
+            if not isinstance(values, dict) or set(values) - set(ORTHOSIS_JOINT_KEYS):
+                self.fail(field, f"expected a mapping with {', '.join(ORTHOSIS_JOINT_KEYS)}")
+            i = JOINTS.index(joint)
+            angle = {"minimum": -180.0, "maximum": 180.0}
+            low = values.get("min_deg")
+            high = values.get("max_deg")
+            if low is not None:
+                lower[i] = math.radians(self.value(f"{field}.min_deg", low, **angle))
+            if high is not None:
+                upper[i] = math.radians(self.value(f"{field}.max_deg", high, **angle))
+            if lower[i] > upper[i]:
+                self.fail(field, f"min_deg {low} above max_deg {high}")
+            neutral[i] = math.radians(
+                self.value(f"{field}.neutral_deg", values.get("neutral_deg", 0.0), **angle)
+            )
+            stiffness[i] = math.degrees(
+                self.value(f"{field}.stiffness_Nm_per_deg", values.get("stiffness_Nm_per_deg", 0.0))
+            )
+        return Orthosis(
+            device=entry["device"].strip(),
+            lower=_readonly(lower),
+            upper=_readonly(upper),
+            neutral=_readonly(neutral),
+            stiffness=_readonly(stiffness),
+            stop_stiffness=math.degrees(
+                self.number(
+                    entry, "stop_stiffness_Nm_per_deg", default=DEFAULT_STOP_STIFFNESS_NM_PER_DEG
+                )
+            ),
+            stop_damping=math.degrees(
+                self.number(
+                    entry, "stop_damping_Nm_s_per_deg", default=DEFAULT_STOP_DAMPING_NM_S_PER_DEG
+                )
+            ),
+        )
 
     def text_mapping(self, data, key):
         value = self.mapping(data, key)

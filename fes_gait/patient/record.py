@@ -15,6 +15,7 @@ PATIENT_RECORD = (
     "fitness",
     "charge_uc",
     "frequency_hz",
+    "orthosis_moments",
 )
 
 
@@ -28,6 +29,7 @@ class PatientRecorder:
             "clipped_moments": 9,
             "residuals": 3,
             "clipped_residuals": 3,
+            "orthosis_moments": 9,
         }
         self.values = {
             name: np.zeros((count, shapes.get(name, len(stimulated_names))))
