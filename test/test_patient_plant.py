@@ -229,3 +229,60 @@ def test_plant_options_passive_muscle_forces_reach_the_plant():
     )
     assert plant_model.passive_muscle_forces
     assert not _patient("healthy")[0].passive_muscle_forces
+
+
+def test_orthosis_stops_resist_only_beyond_their_range_and_are_reported_apart(tmp_path):
+    """A locked knee pushes back in proportion to the angle past it, damps only motion further out,
+    adds to the voluntary moment without counting as it, and a free joint gets nothing."""
+    import math
+
+    import yaml
+
+    from fes_gait.patient.plant import orthosis_moments
+    from fes_gait.patient.profile import load_patient
+
+    path = tmp_path / "kafo.yaml"
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "name": "kafo",
+                "description": "test",
+                "voluntary_capacity_Nm_per_kg": {"r_knee": {"flexion": 0.0, "extension": 0.0}},
+                "orthosis": {
+                    "device": "locked knee",
+                    "stop_stiffness_Nm_per_deg": 10.0,
+                    "stop_damping_Nm_s_per_deg": 1.0,
+                    "joints": {
+                        "r_knee": {"min_deg": 0.0, "max_deg": 0.0},
+                        "r_ankle": {"neutral_deg": 5.0, "stiffness_Nm_per_deg": 2.0},
+                    },
+                },
+            }
+        )
+    )
+    orthosis = load_patient(path).orthosis
+    knee, ankle = JOINTS.index("r_knee"), JOINTS.index("r_ankle")
+    angles, velocities = np.zeros(9), np.zeros(9)
+    angles[knee], velocities[knee] = math.radians(3.0), 1.0  # flexing further past the lock
+    angles[ankle] = math.radians(-5.0)
+    angles[JOINTS.index("l_knee")] = 1.0
+    moments = orthosis_moments(orthosis, angles, velocities)
+    assert moments[knee] == pytest.approx(-30.0 - math.degrees(1.0))
+    assert moments[ankle] == pytest.approx(20.0)  # 2 N m/deg x 10 deg below neutral, dorsiflexing
+    assert np.count_nonzero(moments) == 2
+    velocities[knee] = -1.0  # moving back towards the lock: the spring alone
+    assert orthosis_moments(orthosis, angles, velocities)[knee] == pytest.approx(-30.0)
+
+    plant_model, patient = build_patient_plant(OPTIONS.plant, path, PERIOD)
+    state = initial_patient_state(patient)
+    fibre_velocity = np.zeros(plant_model.muscle_model.n_muscles)
+    demanded = np.full(9, 5.0)
+    with pytest.raises(ValueError, match="joint state"):
+        patient_inputs(patient, state, demanded, np.zeros(3), None, fibre_velocity)
+    applied, _, _, _, report = patient_inputs(
+        patient, state, demanded, np.zeros(3), None, fibre_velocity, joint_state=(angles, velocities)
+    )
+    expected = orthosis_moments(orthosis, angles, velocities)
+    np.testing.assert_allclose(report.orthosis_moments, expected)
+    assert report.voluntary_moments[knee] == 0.0  # no capacity: the lock is not the patient's
+    np.testing.assert_allclose(applied, report.voluntary_moments + expected)

@@ -113,3 +113,53 @@ def test_capacity_and_null_support(tmp_path):
     knee = JOINTS.index("r_knee")
     assert upper[knee] == pytest.approx(40.0) and lower[knee] == -np.inf
     assert math.isinf(profile.support_pct_bw) and profile.has_limits
+
+
+def test_orthosis_joint_elements(tmp_path):
+    path = _write(
+        tmp_path,
+        {
+            **BASE,
+            "orthosis": {
+                "device": "knee-ankle-foot orthosis, right",
+                "joints": {
+                    "r_knee": {"min_deg": 0.0, "max_deg": 0.0},
+                    "r_ankle": {"min_deg": -10.0, "stiffness_Nm_per_deg": 0.5},
+                },
+            },
+        },
+    )
+    orthosis = load_patient(path, NAMES).orthosis
+    knee, ankle = JOINTS.index("r_knee"), JOINTS.index("r_ankle")
+    assert orthosis.lower[knee] == orthosis.upper[knee] == 0.0
+    assert orthosis.lower[ankle] == pytest.approx(math.radians(-10.0))
+    assert math.isinf(orthosis.upper[ankle]) and math.isinf(orthosis.lower[JOINTS.index("l_knee")])
+    assert orthosis.stiffness[ankle] == pytest.approx(0.5 * 180.0 / math.pi)
+    assert orthosis.stop_stiffness == pytest.approx(20.0 * 180.0 / math.pi)  # the default
+    assert orthosis.joints == ("r_knee", "r_ankle")
+    assert load_patient(path, NAMES).has_limits
+
+
+@pytest.mark.parametrize(
+    "orthosis, field",
+    [
+        ({"joints": {"r_knee": {"min_deg": 0.0}}}, "orthosis.device"),
+        ({"device": "x", "joints": {"r_elbow": {"min_deg": 0.0}}}, "orthosis.joints.r_elbow"),
+        ({"device": "x", "joints": {"r_knee": {"lock": True}}}, "orthosis.joints.r_knee"),
+        (
+            {"device": "x", "joints": {"r_knee": {"min_deg": 10.0, "max_deg": 0.0}}},
+            "orthosis.joints.r_knee",
+        ),
+        (
+            {"device": "x", "joints": {"r_knee": {"stiffness_Nm_per_deg": -1.0}}},
+            "orthosis.joints.r_knee.stiffness_Nm_per_deg",
+        ),
+        ({"device": "x", "joints": {}}, "orthosis.joints"),
+        ({"device": "x", "joints": {"r_knee": {}}, "brace": 1}, "orthosis"),
+    ],
+)
+def test_bad_orthosis_names_file_and_field(tmp_path, orthosis, field):
+    path = _write(tmp_path, {**BASE, "orthosis": orthosis})
+    with pytest.raises(PatientFileError) as error:
+        load_patient(path, NAMES)
+    assert str(path) in str(error.value) and f"'{field}'" in str(error.value)
