@@ -213,12 +213,22 @@ def run_from_bag(bag_dir, setup, wall_time):
         error=column(command_rows, "position_error"),
         sliding=column(command_rows, "sliding_variable"),
         ground_reactions=ground,
-        steps=int(state_rows[-1].step),
+        steps=_steps(state_rows[-1], fall_time, setup.options.step_size),
         wall_time=wall_time,
         final_state=None,
         patient=patient,
         fall_time_s=fall_time,
     )
+
+
+def _steps(last_state, fall_time, step_size):
+    """The plant steps integrated: the last state's, plus, after a fall, the falling period's
+    steps before the one that fell (what the library session's step_index counts)."""
+    steps = int(last_state.step)
+    if fall_time is None:
+        return steps
+    since = fall_time - (last_state.header.stamp.sec + last_state.header.stamp.nanosec * 1e-9)
+    return steps + round(since / step_size) - 1
 
 
 def patient_record_from_bag(reader, bag_dir, stamps):

@@ -17,7 +17,10 @@ Over the analysed (last) cycle, per side where it applies:
   0; what a walker carries) in % of body weight, low-passed as the metrics' residuals are (the sign
   switching chatters); support_clipped_pct: the share of the cycle at the support cap;
 * stimulation_charge_uC_per_cycle (total and per stimulated muscle: charge per pulse x pulses) and
-  fatigue_fitness_min (the lowest fitness of any stimulable muscle, 1 = fresh).
+  fatigue_fitness_min (the lowest fitness of any stimulable muscle, 1 = fresh);
+* orthosis_moment_peak_Nm and orthosis_moment_mean_abs_Nm: per joint an orthosis acted on in the
+  run, the largest and the mean absolute passive moment it gave over the cycle (help the profile
+  states, reported apart, never counted as the patient's); empty without an orthosis.
 """
 
 import numpy as np
@@ -142,6 +145,8 @@ def patient_metrics(result, cycle, lowpass):
         name: float(charge[:, i].sum()) for i, name in enumerate(record["stimulated_names"])
     }
     fitness = record["fitness"][cycle]
+    orthosis = np.abs(record["orthosis_moments"][cycle])
+    braced = [j for j, joint in enumerate(JOINTS) if np.any(record["orthosis_moments"][:, j])]
     return {
         "profile": result.parameters.get("patient"),
         # not None: the patient fell; the metrics cover the run up to the fall
@@ -164,4 +169,6 @@ def patient_metrics(result, cycle, lowpass):
             "per_muscle": {n: v for n, v in per_muscle.items() if v > 0},
         },
         "fatigue_fitness_min": float(fitness.min()) if fitness.size else 1.0,
+        "orthosis_moment_peak_Nm": {JOINTS[j]: float(orthosis[:, j].max()) for j in braced},
+        "orthosis_moment_mean_abs_Nm": {JOINTS[j]: float(orthosis[:, j].mean()) for j in braced},
     }

@@ -28,4 +28,13 @@ def patient_summary(patient):
         f"  stimulation {patient['stimulation_charge_uC_per_cycle']['total']:.0f} uC per cycle, "
         f"lowest fitness {patient['fatigue_fitness_min']:.3f}",
     ]
+    braced = patient.get("orthosis_moment_peak_Nm") or {}
+    if braced:
+        lines.append(
+            "  orthosis moments (peak / mean abs): "
+            + ", ".join(
+                f"{joint} {peak:.0f} / {patient['orthosis_moment_mean_abs_Nm'][joint]:.0f} N m"
+                for joint, peak in braced.items()
+            )
+        )
     return "\n".join(lines)

@@ -1,0 +1,72 @@
+# sci_complete_t12 wearing bilateral knee-ankle-foot orthoses (KAFOs) with locked knees: the
+# conventional orthotic walking of complete T12 paraplegia, untreated by FES. Same patient as
+# sci_complete_t12 (every other field equal). Sources and assumptions: docs/patients.md.
+name: sci_complete_t12_kafo
+description: >
+  Complete (ASIA A) spinal cord injury at T12: no voluntary moment at the knees, ankles and toes,
+  little at the hips (trace hip flexion through trunk muscles), trunk control kept; paralysed
+  muscles atrophied; mild spasticity of the knee extensors and plantarflexors. Walks only with a
+  walker that may carry up to 60 % of body weight. Quadriceps, hamstrings, glutei, tibialis
+  anterior, peroneals and triceps surae reachable by surface electrodes.
+strength:
+  r_vastus_lateralis: 0.6
+  r_vastus_medialis: 0.6
+  r_vastus_intermedius: 0.6
+  r_rectus_femoris: 0.6
+  l_vastus_lateralis: 0.6
+  l_vastus_medialis: 0.6
+  l_vastus_intermedius: 0.6
+  l_rectus_femoris: 0.6
+  r_gastrocnemius_medial: 0.6
+  r_gastrocnemius_lateral: 0.6
+  r_soleus: 0.6
+  l_gastrocnemius_medial: 0.6
+  l_gastrocnemius_lateral: 0.6
+  l_soleus: 0.6
+voluntary_capacity_Nm_per_kg:
+  lumbar: {flexion: 1.0, extension: 1.5}         # trunk muscles above the lesion: about half of healthy
+  r_hip: {flexion: 0.1, extension: 0.1}
+  l_hip: {flexion: 0.1, extension: 0.1}
+  r_knee: {flexion: 0.0, extension: 0.0}
+  l_knee: {flexion: 0.0, extension: 0.0}
+  r_ankle: {flexion: 0.0, extension: 0.0}
+  l_ankle: {flexion: 0.0, extension: 0.0}
+  r_toe: {flexion: 0.0, extension: 0.0}
+  l_toe: {flexion: 0.0, extension: 0.0}
+voluntary_drive:                     # no voluntary excitation below the lesion (the legs' muscles)
+  r_vastus_lateralis: 0.0
+  l_vastus_lateralis: 0.0
+spasticity:
+  r_vastus_lateralis: {tonic: 0.02, stretch_gain: 0.1, velocity_threshold: 0.2}
+  l_vastus_lateralis: {tonic: 0.02, stretch_gain: 0.1, velocity_threshold: 0.2}
+  r_soleus: {tonic: 0.02, stretch_gain: 0.1, velocity_threshold: 0.2}
+  l_soleus: {tonic: 0.02, stretch_gain: 0.1, velocity_threshold: 0.2}
+stimulable: [r_vastus_lateralis, r_vastus_medialis, r_vastus_intermedius, r_rectus_femoris,
+             l_vastus_lateralis, l_vastus_medialis, l_vastus_intermedius, l_rectus_femoris,
+             r_biceps_femoris_lh, r_semitendinosus, r_semimembranosus, l_biceps_femoris_lh, l_semitendinosus,
+             l_semimembranosus, r_glut_max1, r_glut_max2, r_glut_max3, l_glut_max1, l_glut_max2, l_glut_max3,
+             r_tibialis_anterior, l_tibialis_anterior, r_peroneus_longus, l_peroneus_longus,
+             r_gastrocnemius_medial, r_gastrocnemius_lateral, r_soleus,
+             l_gastrocnemius_medial, l_gastrocnemius_lateral, l_soleus]
+support_pct_bw: 60.0
+support_moment_arm_m: 0.3
+orthosis:
+  device: "bilateral KAFOs: drop-lock knee joints locked in extension, limited-motion ankle joints"
+  stop_stiffness_Nm_per_deg: 20.0
+  stop_damping_Nm_s_per_deg: 0.5
+  joints:
+    r_knee: {min_deg: 0.0, max_deg: 0.0}
+    l_knee: {min_deg: 0.0, max_deg: 0.0}
+    r_ankle: {min_deg: -5.0, max_deg: 10.0}
+    l_ankle: {min_deg: -5.0, max_deg: 10.0}
+sources:
+  orthosis: "KAFOs with locked knees for stance stability, walking with a walker or crutches: Kaufman & Irby 2006, JPO 18(7):P175 (ambulatory KAFOs: historically locked knee joints, stance stability, no knee motion in swing); lower limb orthoses after SCI allow swing-to/through gait with walkers or crutches"
+  capacity: "ASIA A below T12: no motor function below the lesion (ASIA/ISNCSCI standard); hip flexors (L1-L3) absent"
+  atrophy: "paralysed thigh and calf muscle cross-sections 18-46 % lower within 24 weeks (Castro et al. 1999 J Appl Physiol 86:350)"
+  stimulable: "surface FES gait in paraplegia stimulates quadriceps, glutei, hamstrings and the peroneal nerve (Kralj & Bajd 1989, FES: standing and walking after SCI)"
+assumptions:
+  - "Orthosis: knees locked at 0 deg, ankle range -5..+10 deg, hinge stops 20 N m/deg with 0.5 N m s/deg damping beyond a stop (a stiff metal stop with straps and soft tissue): chosen, not measured."
+  - "Hip capacity 0.1 N m/kg both ways: 'little at the hips' (issue 11), chosen."
+  - "Strength 0.6 of the paralysed quadriceps and triceps surae (atrophy), chosen from the range above."
+  - "Walker cap 60 % of body weight and a 0.3 m hand lever for the trunk moment: chosen."
+  - "Spasticity of vasti and soleus (tonic 0.02, gain 0.1 per l_opt/s): chosen; T12 lesions may also be flaccid."
