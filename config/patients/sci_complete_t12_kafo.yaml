@@ -53,7 +53,7 @@ support_moment_arm_m: 0.3
 orthosis:
   device: "bilateral KAFOs: drop-lock knee joints locked in extension, limited-motion ankle joints"
   stop_stiffness_Nm_per_deg: 20.0
-  stop_damping_Nm_s_per_deg: 0.5
+  stop_damping_Nm_s_per_deg: 0.1
   joints:
     r_knee: {min_deg: 0.0, max_deg: 0.0}
     l_knee: {min_deg: 0.0, max_deg: 0.0}
@@ -65,7 +65,7 @@ sources:
   atrophy: "paralysed thigh and calf muscle cross-sections 18-46 % lower within 24 weeks (Castro et al. 1999 J Appl Physiol 86:350)"
   stimulable: "surface FES gait in paraplegia stimulates quadriceps, glutei, hamstrings and the peroneal nerve (Kralj & Bajd 1989, FES: standing and walking after SCI)"
 assumptions:
-  - "Orthosis: knees locked at 0 deg, ankle range -5..+10 deg, hinge stops 20 N m/deg with 0.5 N m s/deg damping beyond a stop (a stiff metal stop with straps and soft tissue): chosen, not measured."
+  - "Orthosis: knees locked at 0 deg, ankle range -5..+10 deg, hinge stops 20 N m/deg with 0.1 N m s/deg damping beyond a stop (below the 0.45 N m s/deg the per-period hold of the foot allows, docs/patients.md) (a stiff metal stop with straps and soft tissue): chosen, not measured."
   - "Hip capacity 0.1 N m/kg both ways: 'little at the hips' (issue 11), chosen."
   - "Strength 0.6 of the paralysed quadriceps and triceps surae (atrophy), chosen from the range above."
   - "Walker cap 60 % of body weight and a 0.3 m hand lever for the trunk moment: chosen."

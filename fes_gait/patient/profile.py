@@ -19,7 +19,7 @@ A profile is data (docs/patients.md gives each value's source or names it an ass
     orthosis:                                      # passive joint elements worn (none if absent)
       device: "bilateral knee-ankle-foot orthoses"   # text, with its source in `sources`
       stop_stiffness_Nm_per_deg: 20.0              # the hinge stops' stiffness (default 20)
-      stop_damping_Nm_s_per_deg: 0.5               # their damping, beyond a stop (default 0.5)
+      stop_damping_Nm_s_per_deg: 0.1               # their damping, beyond a stop (default 0.1)
       joints:                                      # per joint; any key may be left out
         r_knee: {min_deg: 0.0, max_deg: 0.0}       # a locked knee (both stops at full extension)
         r_ankle: {min_deg: -10.0, max_deg: null, neutral_deg: 0.0, stiffness_Nm_per_deg: 0.5}
@@ -69,10 +69,13 @@ REQUIRED = ("name", "description")
 DEFAULT_SUPPORT_MOMENT_ARM_M = 0.3
 ORTHOSIS_KEYS = ("device", "stop_stiffness_Nm_per_deg", "stop_damping_Nm_s_per_deg", "joints")
 ORTHOSIS_JOINT_KEYS = ("min_deg", "max_deg", "neutral_deg", "stiffness_Nm_per_deg")
-# a metal hinge stop with its straps and soft tissue, and its damping: assumptions
-# (docs/patients.md section 1)
+# a metal hinge stop with its straps and soft tissue, and its damping: assumptions (docs/patients.md
+# section 1). The patient plant holds the orthosis's moment over a control period (explicit), so
+# the damping must stay below 2 I / T for the lightest segment braced: the foot about the ankle,
+# I about 0.013 kg m^2, at T = 1 ms 26 N m s/rad (0.45 N m s/deg); 0.5 N m s/deg ran the foot
+# away (qd[r_foot_angle] -1007 rad/s on subject01)
 DEFAULT_STOP_STIFFNESS_NM_PER_DEG = 20.0
-DEFAULT_STOP_DAMPING_NM_S_PER_DEG = 0.5
+DEFAULT_STOP_DAMPING_NM_S_PER_DEG = 0.1
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
