@@ -391,6 +391,18 @@ def write_adjusted_model(path, source_file, subject_mass, correction, length_fac
     return path
 
 
+def _whole_run(result):
+    """The result, unless a patient's fall ended it: the residuals of a run that stopped early say
+    nothing about the model (and its arrays are shorter than the reference's)."""
+    fall = result.run.fall_time_s
+    if fall is not None:
+        raise ValueError(
+            f"residual reduction needs a run over the whole reference, but the patient fell at "
+            f"t = {fall:.3f} s (track with --no-residual-reduction)"
+        )
+    return result
+
+
 def reduce_residuals(
     reference,
     *,
@@ -411,7 +423,7 @@ def reduce_residuals(
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     model_file = out_dir / f"{pathlib.Path(reference).stem}_rra_model.yaml"
-    first = result = track(reference, subject_model=model_params, **track_options)
+    first = result = _whole_run(track(reference, subject_model=model_params, **track_options))
     source = model_params or result.options.plant.model_params or DEFAULT_MODEL_FILE
     subject_mass = float(result.plant_model.skeleton.total_mass)
     length_factor = float(result.plant_model.skeleton.total_height) / float(
@@ -440,13 +452,15 @@ def reduce_residuals(
                 angle_shift=angle_path_shift(result, buffer, correction.angle_shift),
             )
         write_adjusted_model(model_file, source, subject_mass, correction, length_factor)
-        result = track(
-            reference,
-            subject_model=model_file,
-            trajectory_correction=lambda trajectory, c=correction: shifted_trajectory(
-                trajectory, c, first.reference.stride_time, start
-            ),
-            **track_options,
+        result = _whole_run(
+            track(
+                reference,
+                subject_model=model_file,
+                trajectory_correction=lambda trajectory, c=correction: shifted_trajectory(
+                    trajectory, c, first.reference.stride_time, start
+                ),
+                **track_options,
+            )
         )
         history.append((correction, mean_cycle_residuals(result)))
     kinematics_file = write_kinematics(
