@@ -169,9 +169,7 @@ def run_from_bag(bag_dir, setup, wall_time):
     period = setup.controller.period
     stamps = [nanoseconds(k * period) for k in range(len(setup.stream.t))]
     patient, fall_time = (
-        (None, None)
-        if setup.patient is None
-        else patient_record_from_bag(reader, bag_dir, stamps)
+        (None, None) if setup.patient is None else patient_record_from_bag(reader, bag_dir, stamps)
     )
     if fall_time is not None:
         stamps = stamps[: len(patient["residuals"])]

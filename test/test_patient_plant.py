@@ -280,7 +280,13 @@ def test_orthosis_stops_resist_only_beyond_their_range_and_are_reported_apart(tm
     with pytest.raises(ValueError, match="joint state"):
         patient_inputs(patient, state, demanded, np.zeros(3), None, fibre_velocity)
     applied, _, _, _, report = patient_inputs(
-        patient, state, demanded, np.zeros(3), None, fibre_velocity, joint_state=(angles, velocities)
+        patient,
+        state,
+        demanded,
+        np.zeros(3),
+        None,
+        fibre_velocity,
+        joint_state=(angles, velocities),
     )
     expected = orthosis_moments(orthosis, angles, velocities)
     np.testing.assert_allclose(report.orthosis_moments, expected)

@@ -69,11 +69,11 @@ REQUIRED = ("name", "description")
 DEFAULT_SUPPORT_MOMENT_ARM_M = 0.3
 ORTHOSIS_KEYS = ("device", "stop_stiffness_Nm_per_deg", "stop_damping_Nm_s_per_deg", "joints")
 ORTHOSIS_JOINT_KEYS = ("min_deg", "max_deg", "neutral_deg", "stiffness_Nm_per_deg")
-# a metal hinge stop with its straps and soft tissue, and its damping: assumptions (docs/patients.md
-# section 1). The patient plant holds the orthosis's moment over a control period (explicit), so
-# the damping must stay below 2 I / T for the lightest segment braced: the foot about the ankle,
-# I about 0.013 kg m^2, at T = 1 ms 26 N m s/rad (0.45 N m s/deg); 0.5 N m s/deg ran the foot
-# away (qd[r_foot_angle] -1007 rad/s on subject01)
+# a metal hinge stop with its straps and soft tissue, and its damping: assumptions
+# (docs/patients.md section 1b). The patient plant holds the orthosis's moment over a control
+# period (explicit), so the damping must stay below 2 I / T of the lightest segment braced: the
+# foot about the ankle, I = 0.0135 kg m^2, at T = 1 ms 27 N m s/rad (0.47 N m s/deg); 0.5 N m
+# s/deg ran the foot away (qd[r_foot_angle] -1007 rad/s on subject01)
 DEFAULT_STOP_STIFFNESS_NM_PER_DEG = 20.0
 DEFAULT_STOP_DAMPING_NM_S_PER_DEG = 0.1
 
@@ -346,7 +346,9 @@ class _Reader:
                 self.value(f"{field}.neutral_deg", values.get("neutral_deg", 0.0), **angle)
             )
             stiffness[i] = math.degrees(
-                self.value(f"{field}.stiffness_Nm_per_deg", values.get("stiffness_Nm_per_deg", 0.0))
+                self.value(
+                    f"{field}.stiffness_Nm_per_deg", values.get("stiffness_Nm_per_deg", 0.0)
+                )
             )
         return Orthosis(
             device=entry["device"].strip(),
