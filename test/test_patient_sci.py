@@ -50,15 +50,17 @@ def test_untreated_kafo_knees_hold_and_cannot_follow(kafo_run):
     run = kafo_run.run
     angles = np.degrees(joint_angles(run.q[:, ROOT_DOFS:]))
     reference = np.degrees(joint_angles(run.q_ref[:, ROOT_DOFS:]))
+    locked = run.t >= 0.1  # the run starts in the reference's pose (left knee 17 deg flexed)
     for joint in KNEES:
         j = JOINT_INDEX[joint]
-        # the lock holds (measured: within 4.7 deg, the 20 N m/deg stops' give under load; the
-        # reference starts at 3.3 deg) while the reference flexes the knee; a free knee folds
-        assert np.abs(angles[:, j]).max() < 8.0, joint
+        # the lock holds (the 20 N m/deg stops give a few degrees under load) while the reference
+        # flexes the knee; a free knee folds
+        assert np.abs(angles[locked, j]).max() < 8.0, joint
         assert reference[:, j].max() > 40.0, joint
     for joint in ANKLES:
         j = JOINT_INDEX[joint]
-        assert -5.0 - 8.0 < angles[1:, j].min() and angles[1:, j].max() < 10.0 + 8.0, joint
+        ankle = angles[locked, j]
+        assert -5.0 - 8.0 < ankle.min() and ankle.max() < 10.0 + 8.0, joint
     metrics = tracking_metrics(kafo_run)
     assert _finite(metrics)
     patient = metrics["patient"]
