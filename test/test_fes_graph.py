@@ -34,8 +34,9 @@ TIMING = {"real_time_factor", "wall_time_s"}
 NOT_ON_THE_TOPICS = {"unmet_deficit_rms_Nm"}
 
 
-def track(work, fes, *extra, env=None):
-    out = work / f"{fes}{'_ros' if extra else ''}.json"
+def track(work, fes, *extra, env=None, patient="drop_foot_right"):
+    """The metrics of `fes-gait track` on one vicon_normal.gcd cycle (fes None: untreated)."""
+    out = work / f"{fes or 'untreated'}{'_ros' if extra else ''}.json"
     run = subprocess.run(
         [
             sys.executable,
@@ -50,9 +51,8 @@ def track(work, fes, *extra, env=None):
             "--plant-params",
             str(PLANT),
             "--patient",
-            "drop_foot_right",
-            "--fes",
-            fes,
+            str(patient),
+            *(("--fes", fes) if fes else ()),
             "--metrics",
             str(out),
             *extra,

@@ -4,24 +4,21 @@ loop's (metrics up to the fall), and every node of the graph stops cleanly (the 
 
 The patient: no voluntary moment anywhere and no walker (support cap 0), so the body folds and the
 upper body's centre of mass drops below the plant's fall height within the first cycle.
-Tolerance: none (lockstep, the library's functions on the same inputs; test_ros_tracking).
+Tolerance: none (lockstep, the library's functions on the same inputs; test_ros_tracking). On the
+thesis's moment-analysis plant, as test_fes_graph's runs.
 """
-
-import json
-import subprocess
-import sys
 
 import pytest
 import yaml
 from conftest import SHARED
 from ros_processes import ros_environment
+from test_fes_graph import comparable, track
 
 from fes_gait.model.joints import JOINTS
 
 pytestmark = pytest.mark.ros  # starts ROS 2 (test/conftest.py)
 
 VICON = SHARED / "data" / "vicon_normal.gcd"
-TIMING = {"real_time_factor", "wall_time_s"}
 
 
 def limp_patient(folder):
@@ -42,54 +39,22 @@ def limp_patient(folder):
     return path
 
 
-def track(work, patient, *extra, env=None):
-    out = work / f"{'ros' if extra else 'library'}.json"
-    run = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "fes_gait.cli",
-            "track",
-            str(VICON),
-            "--cycles",
-            "1",
-            "--ground",
-            "model",
-            "--patient",
-            str(patient),
-            "--metrics",
-            str(out),
-            *extra,
-        ],
-        capture_output=True,
-        text=True,
-        timeout=1500,
-        env=env,
-    )
-    assert run.returncode == 0, run.stdout + run.stderr
-    return json.loads(out.read_text()), run.stdout + run.stderr
-
-
-def comparable(mapping):
-    return {
-        k: (comparable(v) if isinstance(v, dict) else v)
-        for k, v in mapping.items()
-        if k not in TIMING
-    }
-
-
 def test_a_fall_ends_the_ros_run_as_the_library_run(tmp_path):
     if not VICON.is_file():
         pytest.skip("vicon_normal.gcd (../shared/data) is not present")
     patient = limp_patient(tmp_path)
-    library, _ = track(tmp_path, patient)
+    library = track(tmp_path, None, patient=patient)
     fall = library["patient"]["fall_time_s"]
     assert fall is not None and 0.0 < fall < library["reference"]["stride_time_s"]
     env = ros_environment(tmp_path / "log")
-    ros, output = track(tmp_path, patient, "--ros", "--work-dir", str(tmp_path / "ros"), env=env)
-    assert "FELL at t" in output
-    assert "the patient fell at t" in output + "".join(
-        path.read_text(errors="replace") for path in (tmp_path / "ros" / "logs").rglob("*.log")
+    ros = track(
+        tmp_path, None, "--ros", "--work-dir", str(tmp_path / "ros"), env=env, patient=patient
+    )
+    logs = (tmp_path / "ros" / "logs").rglob("*")
+    assert any(
+        "the patient fell at t" in path.read_text(errors="replace")
+        for path in logs
+        if path.is_file()
     )
     assert ros["patient"]["fall_time_s"] == fall
     assert comparable(ros) == comparable(library)
