@@ -278,17 +278,21 @@ class _Reader:
             }
         )
 
+    def joint_entry(self, field, joint, entry, keys, joiner):
+        """The index of a known joint whose entry is a mapping of `keys` (else fail)."""
+        if joint not in JOINTS:
+            self.fail(field, f"unknown joint (one of {', '.join(JOINTS)})")
+        if not isinstance(entry, dict) or set(entry) - set(keys):
+            self.fail(field, f"expected a mapping with {joiner.join(keys)}")
+        return JOINTS.index(joint)
+
     def capacities(self, mapping):
         if not isinstance(mapping, dict):
             self.fail("voluntary_capacity_Nm_per_kg", "expected a mapping of joints")
         flexion, extension = np.full(N_JOINTS, math.inf), np.full(N_JOINTS, math.inf)
         for joint, entry in mapping.items():
             field = f"voluntary_capacity_Nm_per_kg.{joint}"
-            if joint not in JOINTS:
-                self.fail(field, f"unknown joint (one of {', '.join(JOINTS)})")
-            if not isinstance(entry, dict) or set(entry) - set(DIRECTIONS):
-                self.fail(field, f"expected a mapping with {' and/or '.join(DIRECTIONS)}")
-            index = JOINTS.index(joint)
+            index = self.joint_entry(field, joint, entry, DIRECTIONS, " and/or ")
             for direction, target in (("flexion", flexion), ("extension", extension)):
                 if direction in entry:
                     target[index] = self.value(
@@ -328,11 +332,7 @@ class _Reader:
         neutral, stiffness = np.zeros(N_JOINTS), np.zeros(N_JOINTS)
         for joint, values in joints.items():
             field = f"orthosis.joints.{joint}"
-            if joint not in JOINTS:
-                self.fail(field, f"unknown joint (one of {', '.join(JOINTS)})")
-            if not isinstance(values, dict) or set(values) - set(ORTHOSIS_JOINT_KEYS):
-                self.fail(field, f"expected a mapping with {', '.join(ORTHOSIS_JOINT_KEYS)}")
-            i = JOINTS.index(joint)
+            i = self.joint_entry(field, joint, values, ORTHOSIS_JOINT_KEYS, ", ")
             angle = {"minimum": -180.0, "maximum": 180.0}
             low = values.get("min_deg")
             high = values.get("max_deg")
