@@ -14,6 +14,7 @@ import yaml
 from conftest import SUBJECT01_IK
 from fes_gait.control.metrics import tracking_metrics
 from fes_gait.control.residual_parts import floor_height_shift
+from fes_gait.control.adjusted_model import adjusted_model_data, write_adjusted_model
 from fes_gait.control.residual_reduction import (
     ANGLE_COLUMNS,
     MAX_ANGLE_PEAK_DEG,
@@ -23,7 +24,6 @@ from fes_gait.control.residual_reduction import (
     MAX_ROOT_HEIGHT_SHIFT_M,
     MAX_ROOT_SHIFT_M,
     Correction,
-    adjusted_model_data,
     bounded_angles,
     corrected,
     kinematic_change,
@@ -33,7 +33,6 @@ from fes_gait.control.residual_reduction import (
     reduce_residuals,
     residual_response,
     shifted_trajectory,
-    write_adjusted_model,
 )
 from fes_gait.control.tracking import prepare_tracking, track
 from fes_gait.model.session import GroundReactionBuffer

@@ -42,8 +42,9 @@ import pathlib
 import numpy as np
 import yaml
 
+from fes_gait.control.adjusted_model import write_adjusted_model, write_kinematics
 from fes_gait.control.metrics import analysed_cycle, lowpass_periodic
-from fes_gait.model.joints import COORDINATES, ROOT_DOFS, SEGMENT_INDEX
+from fes_gait.model.joints import ROOT_DOFS, SEGMENT_INDEX
 from fes_gait.model.params import DEFAULT_MODEL_FILE
 
 MAX_MASS_FRACTION = 0.10  # of the subject's mass
@@ -60,7 +61,6 @@ FORCE_SCALE_FRACTION = 0.05
 RESPONSE_EVERY = 2  # control instants between the response samples (500 Hz, well above 20 Hz)
 FINITE_STEPS = (1e-4, 1e-3, 1e-2)  # rad, rad/s, rad/s^2: angle, velocity, acceleration steps
 ITERATIONS = 8  # adjusted re-runs after the first tracking run
-TRUNK = "body"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -270,19 +270,6 @@ def angle_path_shift(result, buffer, previous=None):
     return bounded_angles(total(10.0**low))
 
 
-def write_kinematics(path, trajectory):
-    """The tracked coordinates (t, q in joints.COORDINATES order; m and rad) as CSV."""
-    np.savetxt(
-        path,
-        np.column_stack([trajectory.t, trajectory.q]),
-        delimiter=",",
-        header=",".join(("t",) + COORDINATES),
-        comments="",
-        fmt="%.9g",
-    )
-    return pathlib.Path(path)
-
-
 @dataclasses.dataclass(frozen=True, eq=False)
 class ReducedResidual:
     result: object  # TrackingResult of the last (adjusted) run
@@ -342,42 +329,6 @@ def corrected(correction, mean_residuals, skeleton, subject_mass):
         mass_change_kg=float(np.clip(mass, -limit, limit)),
         trunk_com_shift_m=float(np.clip(shift, -MAX_COM_SHIFT_M, MAX_COM_SHIFT_M)),
     )
-
-
-def adjusted_model_data(data, subject_mass, correction, length_factor=1.0):
-    """A skeleton YAML mapping (the model file's) with the subject's masses, corrected: every
-    segment's mass and inertia x (subject_mass + change) / file mass, the trunk's com x + shift
-    (file lengths)."""
-    factor = (subject_mass + correction.mass_change_kg) / float(data["subject"]["total_mass"])
-    out = {**data, "subject": {**data["subject"]}, "segments": {}}
-    for name, entry in data["segments"].items():
-        entry = {
-            **entry,
-            "mass": float(entry["mass"]) * factor,
-            "inertia": float(entry["inertia"]) * factor,
-            "com": [float(c) for c in entry["com"]],
-        }
-        if name == TRUNK:
-            entry["com"][0] += correction.trunk_com_shift_m / length_factor
-        out["segments"][name] = entry
-    out["subject"]["total_mass"] = float(data["subject"]["total_mass"]) * factor
-    return out
-
-
-def write_adjusted_model(path, source_file, subject_mass, correction, length_factor=1.0):
-    source_file = pathlib.Path(source_file or DEFAULT_MODEL_FILE)
-    data = adjusted_model_data(
-        yaml.safe_load(source_file.read_text()), subject_mass, correction, length_factor
-    )
-    header = (
-        f"# Residual-reduced skeleton (fes_gait.control.residual_reduction) from {source_file}:\n"
-        f"# subject mass {subject_mass:.3f} kg {correction.mass_change_kg:+.3f} kg (all "
-        "segments in proportion),\n"
-        f"# trunk centre of mass x {correction.trunk_com_shift_m * 1000:+.1f} mm.\n"
-    )
-    path = pathlib.Path(path)
-    path.write_text(header + yaml.safe_dump(data, sort_keys=False))
-    return path
 
 
 def _whole_run(result):
