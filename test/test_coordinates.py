@@ -16,16 +16,15 @@ from fes_gait.model.joints import (
 from fes_gait.model.params import load_skeleton_model, scale_skeleton_model
 from fes_gait.reference import load_reference
 from fes_gait.reference.coordinates import (
-    CLEARANCE,
     ROOT_FROM_FLOOR,
     ROOT_FROM_PELVIS,
     delp_pelvis_origin,
     pelvis_origin_from_root,
     reference_coordinates,
     root_from_pelvis_origin,
-    static_root_heights,
 )
 from fes_gait.reference.events import stance_weights
+from fes_gait.reference.floor_contact_root import CLEARANCE, static_root_heights
 
 MODEL = load_skeleton_model()
 
