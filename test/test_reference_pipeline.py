@@ -506,7 +506,7 @@ def test_ik_without_ground_reactions_cannot_find_heel_strikes(tmp_path):
 def test_gcd_toe_lies_flat_while_the_heel_is_up_and_follows_the_foot_in_swing(vicon_gcd):
     """No toe angle in the GCD: toe = foot (thesis 5.2.2) except flat on the floor from heel rise
     to toe off, returning to the foot's line over TOE_RETURN of the cycle
-    (pipeline._with_flat_toes)."""
+    (pipeline_kinematics.with_flat_toes)."""
     reference = load_reference(vicon_gcd, rate_hz=1000.0, cycles=1)
     events, phase = reference.events, reference.phase
     for side in ("r", "l"):

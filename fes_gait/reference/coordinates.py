@@ -60,7 +60,7 @@ from fes_gait.reference.floor_contact_root import (
 )
 from fes_gait.reference.gait_data import frozen_array
 from fes_gait.reference.periodic import THESIS_FILTER_TAU, fit_cycle
-from fes_gait.reference.pipeline import PELVIS_MEASURED
+from fes_gait.reference.pipeline_kinematics import PELVIS_MEASURED
 
 ROOT_FROM_PELVIS = "pelvis"
 ROOT_FROM_FLOOR = "floor_contact"

@@ -16,7 +16,8 @@ Steps (thesis 5.2-5.3, 7.5.2), each recorded in ``Reference.assumptions`` when i
 5. Joint angles -> absolute segment angles by `fes_gait.model.joints.segment_angles`;
    no lumbar data: body = pelvis (5.3.2); no toe data: toe = foot (5.2.2), except that the toe
    lies flat on the floor while its foot is heel-up in stance and returns to the foot's line
-   over 12 % of the cycle after toe off (`_with_flat_toes`; events.toe_flat_weights).
+   over 12 % of the cycle after toe off (`pipeline_kinematics.with_flat_toes`;
+   events.toe_flat_weights).
 6. Velocities and accelerations: exact derivatives of the cycle's Fourier interpolant with
    the zero-lag equivalent of the thesis filter 1/(0.0004 s^2 + 0.04 s + 1) (error model in
    `fes_gait.reference.periodic`); ``filter_tau=0`` for unfiltered derivatives.
@@ -33,52 +34,37 @@ Steps (thesis 5.2-5.3, 7.5.2), each recorded in ``Reference.assumptions`` when i
    The plant's root q[0:2] (upper-body centre of mass) needs the skeleton: not done here.
 10. Ground reactions and joint moments are resampled linearly (not differentiated); moments
    given per kg are multiplied by the mass; moments that do not cover the cycle are dropped.
+
+This module orders the steps; the angle steps (3-6, 9) are `pipeline_kinematics`, the force
+steps (1, 10) `pipeline_kinetics`, the cycle (2) and events `cycle`.
 """
 
-from types import MappingProxyType
-
 import numpy as np
-from scipy.interpolate import CubicSpline
 
-from fes_gait.model.joints import (
-    JOINT_INDEX,
-    JOINTS,
-    N_JOINTS,
-    SEGMENT_INDEX,
-    joint_angles,
-    segment_angles,
-)
+from fes_gait.model.joints import joint_angles
 from fes_gait.reference.cycle import _cycle_clock, _events
 from fes_gait.reference.errors import ReferenceDataError
-from fes_gait.reference.events import (
-    CONTACT_THRESHOLD_N,
-    TOE_RETURN,
-    assign_to_feet,
-    toe_flat_weights,
+from fes_gait.reference.events import CONTACT_THRESHOLD_N, assign_to_feet
+from fes_gait.reference.gait_data import LEFT, RIGHT, SIDES, frozen_array
+from fes_gait.reference.periodic import THESIS_FILTER_TAU, fit_cycle
+from fes_gait.reference.pipeline_kinematics import (
+    pelvis_trajectory,
+    segment_samples,
+    with_flat_toes,
 )
-from fes_gait.reference.gait_data import (
-    LEFT,
-    PHASE,
-    RIGHT,
-    SIDES,
-    frozen_array,
+from fes_gait.reference.pipeline_kinetics import (
+    foot_reactions,
+    reference_moments,
+    reference_reactions,
 )
-from fes_gait.reference.periodic import THESIS_FILTER_TAU, blend_seam, fit_cycle, shift_samples
 from fes_gait.reference.readers import read_gait_data, with_companion_files
-from fes_gait.reference.trajectory import FootReaction, Reference
+from fes_gait.reference.trajectory import Reference
 
 GRAVITY = 9.81  # m/s^2, as the thesis's mass rule (5.3.1)
 DEFAULT_HEIGHT = 1.70  # m, thesis 5.3.3
-LEG_JOINTS = ("hip", "knee", "ankle", "toe")
 REQUIRED_LEG_JOINTS = ("hip", "knee", "ankle")
 LEGS = ("both", "right", "left")
 MASS_GRID = 4096  # phases at which the mean vertical force is integrated
-PELVIS_MEASURED = "measured"
-PELVIS_ASSUMED = "assumed"
-TOE_RULE_SAMPLES = (
-    512  # phases at which the flat-toe rule is applied and the segment cycle refitted
-)
-TOE_SMOOTHING = np.radians(1.0)  # rad, corner width of the flat-toe rule's max(-foot angle, 0)
 
 
 def load_reference(
@@ -154,8 +140,8 @@ def build_reference(
     )
 
     events = _events(data, feet, clock, source_side, mirrored, contact_threshold)
-    samples, toes_from_foot = _segment_samples(data, clock, source_side, mirrored, blend, notes)
-    segments = _with_flat_toes(fit_cycle(samples, clock.period), events, toes_from_foot)
+    samples, toes_from_foot = segment_samples(data, clock, source_side, mirrored, blend, notes)
+    segments = with_flat_toes(fit_cycle(samples, clock.period), events, toes_from_foot)
     count = int(np.ceil(cycles * clock.period * rate_hz - 1e-9))
     t = np.arange(count) / rate_hz
     phase = np.mod(t / clock.period, 1.0)
@@ -167,13 +153,13 @@ def build_reference(
     if any(feet[side] for side in SIDES):
         if mass is None:  # the mean total vertical force over a cycle is the body weight (5.3.1)
             grid = np.arange(MASS_GRID) / MASS_GRID
-            loads = _foot_reactions(data, feet, clock, grid, source_side, mirrored)
+            loads = foot_reactions(data, feet, clock, grid, source_side, mirrored)
             mass = sum(float(np.mean(foot["force"][:, 1])) for foot in loads.values()) / GRAVITY
             notes.append(
                 "mass from the ground reactions: mean total vertical force / 9.81 (thesis 5.3.1)"
             )
-        reactions = _reference_reactions(
-            _foot_reactions(data, feet, clock, phase, source_side, mirrored),
+        reactions = reference_reactions(
+            foot_reactions(data, feet, clock, phase, source_side, mirrored),
             mass,
             belt_speed,
             t,
@@ -184,8 +170,8 @@ def build_reference(
                 "ground reaction of the other foot = the measured foot's half a cycle "
                 "later (thesis 5.2.1)"
             )
-    moments, moment_sd = _moments(data, clock, phase, source_side, mirrored, mass, notes)
-    position, velocity, acceleration, pelvis_motion = _pelvis_motion(
+    moments, moment_sd = reference_moments(data, clock, phase, source_side, mirrored, mass, notes)
+    position, velocity, acceleration, pelvis_motion = pelvis_trajectory(
         data, clock, t, phase, filter_tau, belt_speed, blend, notes
     )
     if height is None:
@@ -220,7 +206,7 @@ def build_reference(
     )
 
 
-# --- steps -------------------------------------------------------------------------------
+# --- the options and the source leg (the steps themselves: pipeline_kinematics, _kinetics) ---
 
 
 def _check_options(cycles, rate_hz, leg, cycle, filter_tau):
@@ -273,257 +259,9 @@ def _source_legs(data, leg, notes):
     return source, True
 
 
-def _own_samples(data, clock, names, smooth):
-    """(M, len(names)) blended samples of kinematic channels at the cycle's own uniform phases."""
-    kinematics = data.kinematics
-    where = clock.start + np.arange(clock.samples) / clock.samples * clock.extent
-    values = np.column_stack([kinematics.values[name] for name in names])
-    return smooth(CubicSpline(kinematics.base, values, axis=0)(where))
-
-
-def _on_reference_phases(samples, clock, side=None, later=0.0):
-    """Own-phase uniform samples re-read at the reference's uniform phases."""
-    fraction = float(clock.own_phase(0.0, side, later))
-    return shift_samples(samples, fraction) if fraction else samples
-
-
-def _segment_samples(data, clock, source_side, mirrored, blend, notes):
-    """(M, 10) segment angles at the reference's uniform phases k / M."""
-    kinematics = data.kinematics
-    smooth = blend_seam if blend else (lambda samples: samples)
-    if "pelvis" not in kinematics.values:
-        raise ReferenceDataError(
-            data.source, "no pelvis angle", label=data.source_names.get("pelvis", "pelvis")
-        )
-    joint_samples = np.zeros((clock.samples, N_JOINTS))
-    trunk = ["pelvis"] + (["lumbar"] if "lumbar" in kinematics.values else [])
-    trunk_samples = _on_reference_phases(_own_samples(data, clock, trunk, smooth), clock)
-    pelvis = trunk_samples[:, 0]
-    if "lumbar" in kinematics.values:
-        joint_samples[:, JOINT_INDEX["lumbar"]] = trunk_samples[:, 1]
-    else:
-        notes.append("no lumbar angle: body = pelvis (thesis 5.3.2)")
-    toes_from_foot = []
-    for side in SIDES:
-        read_side, later = (
-            (source_side, 0.0 if side == source_side else 0.5) if mirrored else (side, 0.0)
-        )
-        names = [
-            f"{read_side[0]}_{joint}"
-            for joint in LEG_JOINTS
-            if f"{read_side[0]}_{joint}" in kinematics.values
-        ]
-        samples = _on_reference_phases(
-            _own_samples(data, clock, names, smooth), clock, read_side, later
-        )
-        for column, name in enumerate(names):
-            joint_samples[:, JOINT_INDEX[f"{side[0]}{name[1:]}"]] = samples[:, column]
-        if f"{read_side[0]}_toe" not in kinematics.values:
-            toes_from_foot.append(side)
-            notes.append(
-                f"no {side} toe angle: {side} toe = {side} foot (thesis 5.2.2), except "
-                "that it lies "
-                "flat on the floor while the heel is up in stance and returns to the "
-                "foot's line over "
-                f"{100 * TOE_RETURN:g} % of the cycle after toe off"
-            )
-    return segment_angles(pelvis, joint_samples), toes_from_foot
-
-
-def _with_flat_toes(segments, events, sides):
-    """The segment cycle with each unmeasured toe (sides) kept flat on the floor while its foot is
-    heel-up (toe = foot + w smooth_positive(-foot), w = events.toe_flat_weights): with toe = foot
-    alone, push-off drives the toe through the floor, which then holds it (docs/reference.md)."""
-    if not sides:
-        return segments
-    phases = np.arange(TOE_RULE_SAMPLES) / TOE_RULE_SAMPLES
-    (angles,) = segments.evaluate(phases)
-    weights = toe_flat_weights(events, phases)
-    for side in sides:
-        foot, toe = SEGMENT_INDEX[f"{side[0]}_foot"], SEGMENT_INDEX[f"{side[0]}_toe"]
-        angles[:, toe] = angles[:, foot] + weights[:, SIDES.index(side)] * smooth_positive(
-            -angles[:, foot]
-        )
-    return fit_cycle(angles, segments.period)
-
-
-def smooth_positive(x, width=TOE_SMOOTHING):
-    """max(x, 0) with its corner rounded over about `width` (infinitely differentiable)."""
-    return 0.5 * (x + np.sqrt(x * x + width * width))
-
-
-def _periodic_values(clock, base, values, own_phase):
-    """Linear, periodic interpolation of (n, ...) channel samples at own phases."""
-    phases = clock.phase_of_base(base)
-    keep = (phases >= 0.0) & (phases < 1.0 - 1e-12)
-    values = np.asarray(values)[keep]
-    flat = values.reshape(len(values), -1)
-    out = np.column_stack(
-        [np.interp(own_phase, phases[keep], flat[:, c], period=1.0) for c in range(flat.shape[1])]
-    )
-    return out.reshape((len(own_phase),) + values.shape[1:])
-
-
-def _foot_reactions(data, feet, clock, phase, source_side, mirrored):
-    """Each foot's reaction at reference phases: plates on one foot sum; the centre of
-    pressure is their load-weighted mean (the moments about it then simply add)."""
-    result = {}
-    for side in SIDES:
-        read_side, later = (
-            (source_side, 0.0 if side == source_side else 0.5) if mirrored else (side, 0.0)
-        )
-        foot = feet[read_side]
-        if not foot:
-            raise ReferenceDataError(
-                data.source, f"ground reactions for one foot only: none for the {read_side}"
-            )
-        for reaction in foot:
-            if not clock.covers(reaction.base):
-                raise ReferenceDataError(
-                    data.source,
-                    f"ground reaction {reaction.name!r} does not cover the "
-                    f"cycle {clock.start:g}..{clock.start + clock.extent:g}",
-                )
-        own = clock.own_phase(phase, read_side, later)
-        force = sum(_periodic_values(clock, r.base, r.force, own) for r in foot)
-        moment = sum(_periodic_values(clock, r.base, r.moment_z, own) for r in foot)
-        with_cop = [r for r in foot if r.cop_x is not None]
-        cop = None
-        if with_cop:
-            cops = np.column_stack(
-                [_periodic_values(clock, r.base, r.cop_x, own) for r in with_cop]
-            )
-            loads = np.column_stack(
-                [
-                    np.maximum(_periodic_values(clock, r.base, r.vertical, own), 0.0)
-                    for r in with_cop
-                ]
-            )
-            total = loads.sum(axis=1)
-            cop = np.where(
-                total > 1.0, (cops * loads).sum(axis=1) / np.maximum(total, 1.0), cops[:, 0]
-            )
-        result[side] = {
-            "force": force,
-            "moment_z": moment,
-            "cop_x": cop,
-            "moment_point": foot[0].moment_point,
-            "per_kg": foot[0].moment_per_kg,
-        }
-    return result
-
-
-def _reference_reactions(feet, mass, belt_speed, t, source):
-    result = {}
-    for side, foot in feet.items():
-        moment = foot["moment_z"]
-        if foot["per_kg"]:
-            if mass is None:
-                raise ReferenceDataError(
-                    source, "ground-reaction moments are per kg and the mass is unknown"
-                )
-            moment = moment * mass
-        cop = foot["cop_x"]
-        if cop is not None and belt_speed:
-            cop = cop + belt_speed * t
-        result[side] = FootReaction(
-            frozen_array(foot["force"]),
-            frozen_array(moment),
-            None if cop is None else frozen_array(cop),
-            foot["moment_point"],
-        )
-    return MappingProxyType(result)
-
-
 def _checked_mass(mass):
     if mass is None:
         return None
     if not (np.isfinite(mass) and mass > 0.0):
         raise ValueError(f"mass must be positive, not {mass!r}")
     return float(mass)
-
-
-def _moments(data, clock, phase, source_side, mirrored, mass, notes):
-    series = data.moments
-    if series is None:
-        return None, None
-    if data.base_kind != PHASE and not clock.covers(series.base):
-        notes.append(
-            f"joint moments cover {series.base[0]:g}..{series.base[-1]:g} s, not the "
-            "cycle: dropped"
-        )
-        return None, None
-    if data.moments_per_kg and mass is None:
-        notes.append(
-            "joint moments are per kg and the mass is unknown (no mass, no ground reactions): "
-            "dropped; pass mass="
-        )
-        return None, None
-    scale = mass if data.moments_per_kg else 1.0
-    moments = np.full((len(phase), N_JOINTS), np.nan)
-    sd = np.full((len(phase), N_JOINTS), np.nan)
-    for joint in JOINTS:
-        side = {"r": RIGHT, "l": LEFT}.get(joint[0]) if joint[1] == "_" else None
-        read_side, later = side, 0.0
-        if side is not None and mirrored:
-            read_side, later = source_side, (0.0 if side == source_side else 0.5)
-        name = joint if side is None else f"{read_side[0]}{joint[1:]}"
-        own = clock.own_phase(phase, read_side, later)
-        for table, out in ((series.values, moments), (series.sd, sd)):
-            if name in table:
-                out[:, JOINT_INDEX[joint]] = scale * _periodic_values(
-                    clock, series.base, table[name], own
-                )
-    if mirrored:
-        notes.append("other leg's moments = the measured leg's half a cycle later")
-    return frozen_array(moments), (frozen_array(sd) if series.sd else None)
-
-
-def _pelvis_motion(data, clock, t, phase, filter_tau, belt_speed, blend, notes):
-    kinematics = data.kinematics
-    if "pelvis_x" in kinematics.values and "pelvis_y" in kinematics.values:
-        samples = _own_samples(data, clock, ["pelvis_x", "pelvis_y"], lambda samples: samples)
-        end = float(
-            CubicSpline(kinematics.base, kinematics.values["pelvis_x"])(clock.start + clock.extent)
-        )
-        speed = (end - samples[0, 0]) / clock.period
-        if abs(speed) < 0.1:
-            notes.append(
-                f"the pelvis hardly progresses ({speed:.3f} m/s): a treadmill trial; "
-                + (
-                    f"ground moved by belt_speed {belt_speed} m/s"
-                    if belt_speed
-                    else "lab frame kept"
-                )
-            )
-        samples[:, 0] -= speed * clock.period * np.arange(clock.samples) / clock.samples
-        if blend:
-            samples = blend_seam(samples)
-        start_x = speed * clock.period * float(clock.own_phase(0.0))
-        cycle = fit_cycle(_on_reference_phases(samples, clock), clock.period)
-        position, velocity, acceleration = cycle.evaluate(phase, orders=(0, 1, 2), tau=filter_tau)
-        position[:, 0] += (speed + belt_speed) * t + start_x
-        velocity[:, 0] += speed + belt_speed
-        return (
-            frozen_array(position),
-            frozen_array(velocity),
-            frozen_array(acceleration),
-            PELVIS_MEASURED,
-        )
-    if data.stride_length is None:
-        notes.append("no pelvis translation and no stride length: pelvis motion unknown")
-        return None, None, None, None
-    speed = data.stride_length / clock.period
-    notes.append(
-        "no pelvis translation: constant forward speed stride length / stride time = "
-        f"{speed:.3f} m/s, "
-        "x = v t from 0, y = 0 (height unknown), zero acceleration (thesis 5.3.3)"
-    )
-    position = np.column_stack([speed * t, np.zeros_like(t)])
-    velocity = np.column_stack([np.full_like(t, speed), np.zeros_like(t)])
-    return (
-        frozen_array(position),
-        frozen_array(velocity),
-        frozen_array(np.zeros_like(position)),
-        PELVIS_ASSUMED,
-    )
