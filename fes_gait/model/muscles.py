@@ -27,6 +27,7 @@ import numpy as np
 import yaml
 
 from fes_gait.paths import config_file
+from .config_fields import ConfigFields, LineLoader
 from .joints import JOINT_DEFINITIONS, JOINT_INDEX, JOINTS, N_JOINTS, SEGMENT_INDEX, SEGMENTS
 from .muscle_dynamics import (
     MuscleState,
@@ -158,70 +159,6 @@ class MuscleModel:
 # loading
 
 
-class _LineLoader(yaml.SafeLoader):
-    """SafeLoader whose mappings remember their line in the file (for error messages)."""
-
-
-class _LineDict(dict):
-    line = None
-
-
-def _construct_mapping(loader, node):
-    mapping = _LineDict(loader.construct_mapping(node, deep=True))
-    mapping.line = node.start_mark.line + 1
-    return mapping
-
-
-_LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-
-
-class _Config:
-    """Field access with errors that name the file, the field and its line."""
-
-    def __init__(self, path):
-        self.path = str(path)
-
-    def fail(self, where, message, node=None):
-        line = f":{node.line}" if getattr(node, "line", None) else ""
-        raise ValueError(f"{self.path}{line}: {where}: {message}")
-
-    def get(self, node, key, where):
-        if not isinstance(node, dict) or key not in node:
-            self.fail(where, f"missing field {key!r}", node)
-        return node[key]
-
-    def number(self, node, key, where, *, positive=False, minimum=None, maximum=None):
-        value = self.get(node, key, where)
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, (int, float))
-            or not math.isfinite(value)
-        ):
-            self.fail(f"{where}.{key}", f"expected a finite number, got {value!r}", node)
-        if positive and value <= 0:
-            self.fail(f"{where}.{key}", f"must be > 0, got {value!r}", node)
-        if minimum is not None and value < minimum:
-            self.fail(f"{where}.{key}", f"must be >= {minimum}, got {value!r}", node)
-        if maximum is not None and value >= maximum:
-            self.fail(f"{where}.{key}", f"must be < {maximum}, got {value!r}", node)
-        return float(value)
-
-    def vector(self, node, key, where):
-        value = self.get(node, key, where)
-        if (
-            not isinstance(value, list)
-            or len(value) != 3
-            or not all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-                for x in value
-            )
-        ):
-            self.fail(
-                f"{where}.{key}", f"expected a list of 3 finite numbers, got {value!r}", node
-            )
-        return np.array(value, dtype=float)
-
-
 def knee_condition_range(thesis_kind, thesis_limit):
     """Knee-flexion interval in which a conditional (wrapping) point is on the path.
 
@@ -271,14 +208,14 @@ def load_muscle_model(
     a unit's tendon is treated as rigid (0 = every tendon elastic).
     """
     path = pathlib.Path(path) if path is not None else DEFAULT_CONFIG
-    cfg = _Config(path)
+    cfg = ConfigFields(path)
     if not height_scale > 0 or not force_scale > 0:
         raise ValueError(
             f"height_scale and force_scale must be > 0, got {height_scale!r}, {force_scale!r}"
         )
     try:
         with open(path, encoding="utf-8") as stream:
-            data = yaml.load(stream, Loader=_LineLoader)
+            data = yaml.load(stream, Loader=LineLoader)
     except OSError as error:
         raise ValueError(f"{path}: cannot read muscle config: {error}") from error
     except yaml.YAMLError as error:
