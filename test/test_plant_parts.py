@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import fes_gait.model
-from fes_gait.model import contact, muscles, passive, plant, plant_kernel, skeleton
+from fes_gait.model import contact, muscles, passive, plant, plant_kernel_layout, skeleton
 from fes_gait.model.joints import (
     JOINT_INDEX,
     N_JOINTS,
@@ -70,10 +70,15 @@ def test_the_packed_model_gives_back_every_array_in_step_cores_order(skeleton_mo
         if want is not None:
             assert got.shape == np.shape(want) and np.array_equal(got, want), index
     options, hold = unpacked[6], unpacked[8]
-    assert options[plant_kernel.MUSCLES_ON] == 1.0 and options[plant_kernel.CONTACT_ON] == 1.0
-    assert options[plant_kernel.MEASURED_GROUND_ON] == 0.0
-    assert np.array_equal(hold[:, plant_kernel.HOLD_TARGET], np.linspace(-0.2, 0.2, N_JOINTS))
-    assert np.all(hold[:, plant_kernel.HOLD_STIFFNESS] == 10.0)
+    assert (
+        options[plant_kernel_layout.MUSCLES_ON] == 1.0
+        and options[plant_kernel_layout.CONTACT_ON] == 1.0
+    )
+    assert options[plant_kernel_layout.MEASURED_GROUND_ON] == 0.0
+    assert np.array_equal(
+        hold[:, plant_kernel_layout.HOLD_TARGET], np.linspace(-0.2, 0.2, N_JOINTS)
+    )
+    assert np.all(hold[:, plant_kernel_layout.HOLD_STIFFNESS] == 10.0)
     assert not model.compiled.floats.flags.writeable and not model.compiled.ints.flags.writeable
 
 
@@ -83,7 +88,9 @@ def test_the_output_views_cover_the_output_vector_once(muscle_model, skeleton_mo
     views = compiled.views(out)
     assert [v.shape for v in views] == [(12,), (12,), (2, 3), (3, 94), (94,), (N_JOINTS,)]
     assert np.array_equal(np.concatenate([v.ravel() for v in views]), out)
-    assert [v.shape for v in plant_kernel.split_outputs(out, 94)] == [v.shape for v in views]
+    assert [v.shape for v in plant_kernel_layout.split_outputs(out, 94)] == [
+        v.shape for v in views
+    ]
 
 
 def test_benchmarks_reach_no_private_attribute():

@@ -57,7 +57,7 @@ import math
 
 import numpy as np
 
-from fes_gait.model import contact, plant_kernel, skeleton
+from fes_gait.model import compiled_plant, contact, plant_kernel, skeleton
 from fes_gait.model.joints import (
     COORDINATES,
     JOINTS,
@@ -239,7 +239,7 @@ def _hook_muscle_moments(plant_model, state, excitation, dt):
     return new_state, forces, moments
 
 
-_NO_MUSCLE_STATE = plant_kernel.frozen(np.zeros((3, 0)))
+_NO_MUSCLE_STATE = compiled_plant.frozen(np.zeros((3, 0)))
 
 
 def _muscle_values(plant_model, state):

@@ -1,5 +1,5 @@
 """The plant's description: PlantModel (frozen: skeleton, muscles, which force elements act) and
-the compiled form the step takes (PlantModel.compiled, a plant_kernel.CompiledPlant);
+the compiled form the step takes (PlantModel.compiled, a compiled_plant.CompiledPlant);
 load_plant_model builds the thesis's full plant. fes_gait.model.plant steps it (its docstring: the
 forces and the integrator)."""
 
@@ -10,7 +10,7 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
-from fes_gait.model import contact, passive, plant_kernel, skeleton
+from fes_gait.model import compiled_plant, contact, passive, plant_kernel_layout, skeleton
 from fes_gait.model.joints import JOINTS, N_COORDINATES, N_JOINTS, N_SEGMENTS
 from fes_gait.model.muscle_geometry import joint_centre_positions
 from fes_gait.model.muscles import MuscleModel, load_muscle_model
@@ -107,7 +107,7 @@ class PlantModel:
     )
     # True when the muscles run inside the compiled step (muscles.MuscleModel, no muscle_step)
     has_builtin_muscles: bool = field(init=False, repr=False, compare=False)
-    compiled: plant_kernel.CompiledPlant = field(init=False, repr=False, compare=False)
+    compiled: compiled_plant.CompiledPlant = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if self.ground not in GROUND_MODES:
@@ -156,7 +156,7 @@ class PlantModel:
         model = self.skeleton
         c = model.contact
         hold = self.joint_hold
-        options = plant_kernel.options_vector(
+        options = plant_kernel_layout.options_vector(
             damping=self.joint_damping,
             ligaments=self.ligaments,
             contact_model=self.ground == "contact",
@@ -168,13 +168,15 @@ class PlantModel:
             max_angular_speed=self.max_angular_speed,
             fall_height=-math.inf if self.fall_height is None else self.fall_height,
         )
-        return plant_kernel.CompiledPlant.build(
+        return compiled_plant.CompiledPlant.build(
             skeleton.tree_arrays(model),
             options,
             passive.range_of_motion_table(model),
-            plant_kernel.hold_table()
+            plant_kernel_layout.hold_table()
             if hold is None
-            else plant_kernel.hold_table(hold.target_joint_angles, hold.stiffness, hold.damping),
+            else plant_kernel_layout.hold_table(
+                hold.target_joint_angles, hold.stiffness, hold.damping
+            ),
             np.column_stack([c.element_segments, c.element_feet]),
             c.element_points,
             contact.contact_law(model),
