@@ -98,6 +98,9 @@ class ActivationNode(Node):
         )
 
     # --- parameters ---------------------------------------------------------------------------
+    def on_stop(self, reason):
+        self.health.report_stop(reason)
+
     def _integer(self, name, minimum):
         value = self.parameters[name]
         if value < minimum:
@@ -208,11 +211,6 @@ class ActivationNode(Node):
         message.joint_names = list(JOINTS)
         message.reserve_moments = estimate.reserve_moments.tolist()
         self.publisher.publish(message)
-
-    def on_stop(self, reason):
-        """The runtime's stop hook: the final counts on /diagnostics and in the log."""
-        self.health.publish()
-        self.get_logger().info(f"{reason}: {self.health.summary()}")
 
 
 NODE_CLASS = ActivationNode

@@ -24,9 +24,6 @@ import sys
 
 from fes_gait_interfaces.msg import (
     GaitEvents,
-    GaitReference,
-    PlantState,
-    ReferenceSummary,
     StimulationCommand,
     StimulatorStatus,
 )
@@ -40,7 +37,11 @@ from fes_gait.fes.sliding_mode_fes import SlidingModeFes
 from fes_gait.model.muscles import load_muscle_model
 from fes_gait.parameters import table
 from fes_gait.patient.profile import load_patient
-from node_common.control_stream import ReferenceInbox
+from node_common.control_stream import (
+    ReferenceInbox,
+    subject_scaling,
+    subscribe_reference_stream,
+)
 from node_common.gait_events import readings_from_message
 from node_common.parameters import declare_parameters
 from node_common.messages import nanoseconds_from_stamp
@@ -50,11 +51,10 @@ from fes_gait.topics import (
     COMMAND_TOPIC,
     GAIT_EVENTS_TOPIC,
     REFERENCE_SUMMARY_TOPIC,
-    REFERENCE_TOPIC,
     STATE_TOPIC,
     STATUS_TOPIC,
 )
-from node_common.qos import LATCHED, REFERENCE_QOS, RELIABLE
+from node_common.qos import RELIABLE
 
 GROUND = "model"  # the foot switches and the predicted contact loads need the contact model
 STIMULATOR_STATES = ("idle", "armed", "stimulating", "fault", "estop")  # StimulatorStatus.STATE_*
@@ -70,6 +70,8 @@ PARAMETERS = table(
 
 
 class FesControllerNode(Node):
+    """Answers each plant state with the sliding-mode stimulation (module docstring)."""
+
     def __init__(self, **kwargs):
         super().__init__("fes_controller_node", **kwargs)
         values = declare_parameters(self, PARAMETERS)
@@ -95,13 +97,7 @@ class FesControllerNode(Node):
         self.stimulator_state = None
         self.answered_ns = None  # the stamp of the last state answered
         self.publisher = self.create_publisher(StimulationCommand, COMMAND_TOPIC, RELIABLE)
-        self.create_subscription(
-            ReferenceSummary, REFERENCE_SUMMARY_TOPIC, self._on_summary, LATCHED
-        )
-        self.create_subscription(
-            GaitReference, REFERENCE_TOPIC, self.inbox.take_reference, REFERENCE_QOS
-        )
-        self.create_subscription(PlantState, STATE_TOPIC, self._on_state, RELIABLE)
+        subscribe_reference_stream(self, self.inbox, self._on_summary)
         self.create_subscription(GaitEvents, GAIT_EVENTS_TOPIC, self._on_events, RELIABLE)
         self.create_subscription(StimulatorStatus, STATUS_TOPIC, self._on_status, RELIABLE)
         self.get_logger().info(
@@ -113,11 +109,7 @@ class FesControllerNode(Node):
         if self.fes is not None:
             return
         try:
-            controller = config.load_controller(
-                self.controller_file,
-                subject_mass=summary.model_mass or None,
-                subject_height=summary.model_height or None,
-            )
+            controller = config.load_controller(self.controller_file, **subject_scaling(summary))
             options = self.plant_options.scaled_to_subject(
                 summary.model_mass, summary.model_height
             )

@@ -42,6 +42,9 @@ PARAMETERS = table(
 
 
 class FootDropStimulator(Node):
+    """The heel-switch foot-drop stimulator: gait events in, one channel's commands out (the
+    timing rules are fes_gait.fes.foot_drop's)."""
+
     def __init__(self, **kwargs):
         super().__init__("foot_drop_stimulator", **kwargs)
         self.settings = FootDropSettings(**declare_parameters(self, PARAMETERS))

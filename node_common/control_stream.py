@@ -3,10 +3,12 @@
 fes_gait.control.stream_controller.StreamController, and one rule for what arrives early."""
 
 import numpy as np
+from fes_gait_interfaces.msg import GaitReference, PlantState, ReferenceSummary
 
 from fes_gait.control.stream_controller import ReferenceNotYet, StreamInputError
-from fes_gait.topics import REFERENCE_TOPIC, STATE_TOPIC
+from fes_gait.topics import REFERENCE_SUMMARY_TOPIC, REFERENCE_TOPIC, STATE_TOPIC
 from node_common.messages import nanoseconds_from_stamp
+from node_common.qos import LATCHED, REFERENCE_QOS, RELIABLE
 
 
 def reference_fields(message):
@@ -102,3 +104,21 @@ class ReferenceInbox:
         except (StreamInputError, ValueError) as error:
             self.reject(STATE_TOPIC, error)
         return None
+
+
+def subscribe_reference_stream(node, inbox, on_summary):
+    """Subscribe `node` to what a stream-answering node reads: the latched reference summary
+    (`on_summary` builds its controller), the streamed reference (into `inbox`) and the plant
+    state (answered through the inbox's `answer`)."""
+    node.create_subscription(ReferenceSummary, REFERENCE_SUMMARY_TOPIC, on_summary, LATCHED)
+    node.create_subscription(GaitReference, REFERENCE_TOPIC, inbox.take_reference, REFERENCE_QOS)
+    node.create_subscription(PlantState, STATE_TOPIC, inbox.answer, RELIABLE)
+
+
+def subject_scaling(summary):
+    """The subject a ReferenceSummary names, as the controller loaders' keyword arguments (a 0
+    mass or height: not given, the model's own)."""
+    return {
+        "subject_mass": summary.model_mass or None,
+        "subject_height": summary.model_height or None,
+    }

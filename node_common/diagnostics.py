@@ -79,6 +79,12 @@ class InputHealth:
                 f"{error!r}\n{traceback.format_exc()}"
             )
 
+    def report_stop(self, reason):
+        """A node's last words at its stop (the runtime's on_stop hook): the final counts on
+        /diagnostics and in the log."""
+        self.publish()
+        self.node.get_logger().info(f"{reason}: {self.summary()}")
+
     def summary(self):
         notes = "".join(f", {count} {name}" for name, count in sorted(self.notes.items()))
         return (

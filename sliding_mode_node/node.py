@@ -8,19 +8,23 @@ parameters fix mass and height. A message that cannot be used is logged with its
 and counted; it never ends the node.
 """
 
-from fes_gait_interfaces.msg import ControlMoments, GaitReference, PlantState, ReferenceSummary
+from fes_gait_interfaces.msg import ControlMoments
 from rclpy.node import Node
 
 from fes_gait.control import config
 from fes_gait.control.stream_controller import StreamController
 from fes_gait.model.joints import COORDINATES, JOINTS, RESIDUALS
 from fes_gait.parameters import UNSET, Parameter, table
-from node_common.control_stream import ReferenceInbox
+from node_common.control_stream import (
+    ReferenceInbox,
+    subject_scaling,
+    subscribe_reference_stream,
+)
 from node_common.parameters import declare_parameters, use_wall_clock
 from node_common.diagnostics import InputHealth
 from node_common.runtime import run_node
-from fes_gait.topics import MOMENTS_TOPIC, REFERENCE_SUMMARY_TOPIC, REFERENCE_TOPIC, STATE_TOPIC
-from node_common.qos import LATCHED, REFERENCE_QOS, RELIABLE
+from fes_gait.topics import MOMENTS_TOPIC, STATE_TOPIC
+from node_common.qos import RELIABLE
 
 DESCRIPTIONS = {  # defaults: control.config.CONTROLLER_DEFAULTS; the law: config/controller.yaml
     "model_params": 'the controller\'s skeleton YAML ("": config/model_lister2004.yaml)',
@@ -94,13 +98,7 @@ class SlidingModeNode(Node):
         )  # rejected messages, counted: /diagnostics and the last log line
         self.inbox = ReferenceInbox(self._on_state, self._reject)
         self.publisher = self.create_publisher(ControlMoments, MOMENTS_TOPIC, RELIABLE)
-        self.create_subscription(
-            ReferenceSummary, REFERENCE_SUMMARY_TOPIC, self._on_summary, LATCHED
-        )
-        self.create_subscription(
-            GaitReference, REFERENCE_TOPIC, self.inbox.take_reference, REFERENCE_QOS
-        )
-        self.create_subscription(PlantState, STATE_TOPIC, self._on_state, RELIABLE)
+        subscribe_reference_stream(self, self.inbox, self._on_summary)
 
     def _on_summary(self, summary):
         if self.controller is not None:
@@ -109,8 +107,7 @@ class SlidingModeNode(Node):
             model = config.controller_from_parameters(
                 self.values,
                 "sliding_mode_node parameters",
-                subject_mass=summary.model_mass or None,
-                subject_height=summary.model_height or None,
+                **subject_scaling(summary),
             )
             self.controller = StreamController(model, self.ground)
         except ValueError as error:
@@ -146,9 +143,7 @@ class SlidingModeNode(Node):
         self.health.reject(topic, "content", str(error))
 
     def on_stop(self, reason):
-        """The runtime's stop hook: the final counts on /diagnostics and in the log."""
-        self.health.publish()
-        self.get_logger().info(f"{reason}: {self.health.summary()}")
+        self.health.report_stop(reason)
 
 
 NODE_CLASS = SlidingModeNode

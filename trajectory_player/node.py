@@ -52,6 +52,9 @@ PARAMETERS = table(
 
 
 class TrajectoryPlayer(Node):
+    """Streams the processed reference ahead of the clock and latches its summary (module
+    docstring); a reference that cannot be built is logged and marks the node failed."""
+
     def __init__(self, **kwargs):
         super().__init__("trajectory_player", **kwargs)
         values = declare_parameters(self, PARAMETERS)
