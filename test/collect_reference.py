@@ -20,17 +20,13 @@ def main(argv=None):
     import rclpy
     from builtin_interfaces.msg import Time
     from fes_gait_interfaces.msg import GaitReference, ReferenceSummary
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from node_common.qos import LATCHED, REFERENCE_QOS
     from rosgraph_msgs.msg import Clock
 
     rclpy.init()
     node = rclpy.create_node("collect_reference")
     samples, summaries, clock_lead = [], [], []
-    qos = QoSProfile(
-        depth=1000,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL,
-        reliability=ReliabilityPolicy.RELIABLE,
-    )
+    qos = REFERENCE_QOS
     now = [0.0]
 
     def on_sample(message):
@@ -44,7 +40,7 @@ def main(argv=None):
         ReferenceSummary,
         "/gait/reference/summary",
         summaries.append,
-        QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+        LATCHED,
     )
     clock = node.create_publisher(Clock, "/clock", 10)
     while len(samples) < args.count or len(raw) < args.count:

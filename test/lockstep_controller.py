@@ -40,20 +40,16 @@ def holding_moments(joint_angles, joint_velocities):
 def main(output, steps, ground_lag_s=None):
     import rclpy
     from fes_gait_interfaces.msg import ControlMoments, GaitReference, PlantState
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from node_common.qos import REFERENCE_QOS, RELIABLE
 
     rclpy.init()
     node = rclpy.create_node("test_controller")
-    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    qos = RELIABLE
     publisher = node.create_publisher(ControlMoments, "/control/moments", qos)
     references = node.create_publisher(
         GaitReference,
         "/gait/reference",
-        QoSProfile(
-            depth=1000,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL,
-        ),
+        REFERENCE_QOS,
     )
     received = []
     late = []  # (due monotonic time, stamp ns) of ground samples still to publish

@@ -73,11 +73,10 @@ def as_plain(value):
 
 def _publish(names):
     import rclpy
-    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from node_common.qos import LATCHED as latched
 
     rclpy.init()
     node = rclpy.create_node("sample_publisher")
-    latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     publishers = [node.create_publisher(message_class(n), f"/sample/{n}", latched) for n in names]
     for publisher, name in zip(publishers, names):
         publisher.publish(sample(name))
@@ -90,11 +89,10 @@ def _publish(names):
 
 def _receive(names):
     import rclpy
-    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from node_common.qos import LATCHED as latched
 
     rclpy.init()
     node = rclpy.create_node("sample_receiver")
-    latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     received = {}
     for name in names:
         node.create_subscription(

@@ -23,12 +23,11 @@ class Probe(ProbeNode):
     """Test-side node: publishes /gait/state and /control/moments, records the output."""
 
     def __init__(self, env):
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
-
         from fes_gait_interfaces.msg import ControlMoments, MuscleActivation, PlantState
+        from node_common.qos import RELIABLE
 
         super().__init__(env, "activation_probe")
-        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        reliable = RELIABLE
         self.received = []
         self.node.create_subscription(
             MuscleActivation, "/muscle/activation", self.received.append, reliable

@@ -40,13 +40,12 @@ PUBLISHER = r"""
 import sys, time
 import rclpy
 from rclpy.duration import Duration
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from node_common.qos import RELIABLE as qos
 from sensor_msgs.msg import JointState
 from std_msgs.msg import UInt64
 count, rate = int(sys.argv[1]), float(sys.argv[2])
 rclpy.init()
 node = rclpy.create_node("bag_test_publisher")
-qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 pubs = [node.create_publisher(JointState, "/a", qos), node.create_publisher(UInt64, "/b", qos)]
 deadline = time.monotonic() + 30
 while any(p.get_subscription_count() < 1 for p in pubs):
@@ -75,15 +74,13 @@ SUBSCRIBER = r"""
 import signal, struct, sys, time
 import rclpy
 from rclpy.experimental import EventsExecutor
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from node_common.qos import COMMAND_QOS
 from sensor_msgs.msg import JointState
 from std_msgs.msg import UInt64
 log = open(sys.argv[1], "wb")
 rclpy.init()
 node = rclpy.create_node("bag_test_subscriber")
-# never drop, whatever the load
-qos = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_ALL,
-                 reliability=ReliabilityPolicy.RELIABLE)
+qos = COMMAND_QOS  # reliable, KEEP_ALL: never drop, whatever the load
 def logger(tag):
     def callback(data):
         log.write(struct.pack("<BQI", tag, time.monotonic_ns(), len(data)) + data)

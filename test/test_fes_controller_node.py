@@ -55,17 +55,16 @@ def scripted_state(stream, k):
 
 class ControllerProbe(ProbeNode):
     def __init__(self, env):
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
-
         from fes_gait_interfaces.msg import (
             GaitEvents,
             PlantState,
             StimulationCommand,
             StimulatorStatus,
         )
+        from node_common.qos import DEEP_INPUT
 
         super().__init__(env, "fes_controller_probe")
-        reliable = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
+        reliable = DEEP_INPUT  # a probe keeps every message it is sent
         self.commands = []
         self.node.create_subscription(
             StimulationCommand, "/fes/stimulation", self.commands.append, reliable

@@ -20,12 +20,11 @@ HEEL = [True] * 30 + [False] * 40 + [True] * 50  # rise at 0.30 s, strike at 0.7
 
 class EventsProbe(ProbeNode):
     def __init__(self, env):
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
-
         from fes_gait_interfaces.msg import GaitEvents, PlantState, StimulationCommand
+        from node_common.qos import DEEP_INPUT
 
         super().__init__(env, "fes_events_probe")
-        reliable = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
+        reliable = DEEP_INPUT  # a probe keeps every message it is sent
         self.commands = []
         self.node.create_subscription(
             StimulationCommand, "/fes/stimulation", self.commands.append, reliable

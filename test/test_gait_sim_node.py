@@ -153,9 +153,8 @@ def test_node_refuses_bad_commands_and_stops_on_timeout(ros_processes):
         """
 import math, rclpy, time
 from fes_gait_interfaces.msg import ControlMoments, PlantState
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from node_common.qos import RELIABLE as qos
 rclpy.init(); node = rclpy.create_node('bad_controller')
-qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 pub = node.create_publisher(ControlMoments, '/control/moments', qos)
 def answer(m):
     bad = ControlMoments(header=m.header, joint_names=list(m.joint_names), moments=[math.nan] * 9)

@@ -13,9 +13,8 @@ from test_gait_sim_node import start_pose
 ZERO_CONTROLLER = """
 import rclpy, time
 from fes_gait_interfaces.msg import ControlMoments, PlantState
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from node_common.qos import RELIABLE as qos
 rclpy.init(); node = rclpy.create_node('zero_controller')
-qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 pub = node.create_publisher(ControlMoments, '/control/moments', qos)
 def answer(m):
     pub.publish(ControlMoments(header=m.header, joint_names=list(m.joint_names),

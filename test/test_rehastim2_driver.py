@@ -275,10 +275,9 @@ def test_a_foreign_publisher_stops_stimulation_and_none_of_its_commands_reaches_
         """
 import rclpy, time
 from fes_gait_interfaces.msg import StimulationChannel, StimulationCommand
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from node_common.qos import SHALLOW
 rclpy.init(); node = rclpy.create_node('rogue')
-pub = node.create_publisher(StimulationCommand, '/fes/stimulation',
-                            QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+pub = node.create_publisher(StimulationCommand, '/fes/stimulation', SHALLOW)
 end = time.monotonic() + 20
 while time.monotonic() < end:
     pub.publish(StimulationCommand(channels=[StimulationChannel(

@@ -26,12 +26,12 @@ class ComposedProbe(Probe):
     """The stimulator probe plus the activation node's inputs (/gait/state, /control/moments)."""
 
     def __init__(self, env):
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from node_common.qos import RELIABLE
 
         from fes_gait_interfaces.msg import ControlMoments, PlantState
 
         super().__init__(env)
-        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        reliable = RELIABLE
         self.states = self.node.create_publisher(PlantState, "/gait/state", reliable)
         self.moments = self.node.create_publisher(ControlMoments, "/control/moments", reliable)
         self.ControlMoments, self.PlantState = ControlMoments, PlantState

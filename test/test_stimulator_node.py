@@ -16,14 +16,14 @@ class Probe(ProbeNode):
     """Test-side node: publishes commands, records status and activations."""
 
     def __init__(self, env, name="stimulator_probe"):
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from node_common.qos import RELIABLE
         from sensor_msgs.msg import JointState
         from std_srvs.srv import Trigger
 
         from fes_gait_interfaces.msg import MuscleActivation, StimulationCommand, StimulatorStatus
 
         super().__init__(env, name)
-        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        reliable = RELIABLE
         self.statuses, self.activations = [], []
         self.node.create_subscription(StimulatorStatus, "/fes/status", self.statuses.append, 100)
         self.node.create_subscription(
@@ -248,13 +248,13 @@ def test_a_burst_is_counted_to_the_last_command_received_or_lost(ros_processes, 
     Now the reader keeps every sample, and what a publisher's own depth-10 history overwrites
     before sending arrives as message-lost events: received + lost = sent."""
     from fes_gait_interfaces.msg import StimulationCommand
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from node_common.qos import SHALLOW
 
     start_node(ros_processes, "watchdog_timeout:=100.0")
     burst = probe.node.create_publisher(
         StimulationCommand,
         "/fes/stimulation",
-        QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE),
+        SHALLOW,
     )
     probe.wait_for_node(burst)
     # the publisher seeing the reader does not mean the reader has matched the publisher yet: what
