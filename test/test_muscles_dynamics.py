@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from fes_gait.model.joints import JOINT_INDEX, JOINTS
-from fes_gait.model.muscle_dynamics import tendon_force_curve
+from fes_gait.model.muscle_curves import tendon_force_curve
 from fes_gait.model.muscles import (
     MuscleState,
     equilibrium_fibre_length,

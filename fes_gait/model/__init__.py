@@ -8,9 +8,10 @@ muscles, and the plant that steps them together at 0.5 ms.
 The plant in parts: plant_model.py (PlantModel, load_plant_model), plant_state.py (PlantState,
 PlantInputs, the errors), plant.py (step, simulate, reset, initial_state), plant_kernel.py (the
 compiled step), plant_kernel_layout.py (its array layout, stated once) and compiled_plant.py
-(CompiledPlant, the packed form the step takes); plant_config.py builds a PlantModel from a parameter file's
-PlantOptions; session.py runs one for the plant node and the library loop. The skeleton is in
-params.py / skeleton.py, the joints' names and maps in joints.py, the muscles in muscles.py.
+(CompiledPlant, the packed form the step takes); plant_config.py builds a PlantModel from a
+parameter file's PlantOptions; session.py runs one for the plant node and the library loop. The
+skeleton is in params.py / skeleton.py, the joints' names and maps in joints.py, the muscles in
+muscles.py (muscle_dynamics.py steps them, muscle_curves.py holds their Hill curves).
 """
 
 from fes_gait.model.joints import COORDINATES, JOINTS, N_COORDINATES, N_JOINTS, SEGMENTS

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fes_gait.model import contact, muscle_dynamics
+from fes_gait.model import contact, muscle_curves
 from fes_gait.model.joints import N_COORDINATES, N_JOINTS
 from fes_gait.model.plant_kernel_layout import (
     MUSCLE_INT_COLUMNS,
@@ -37,8 +37,8 @@ def no_muscle_arrays():
         np.zeros((0, 5)),
         np.zeros((0, MUSCLE_INT_COLUMNS), dtype=np.int64),
         np.zeros(1, dtype=np.int64),
-        np.zeros((0, muscle_dynamics.N_TABLE)),
-        np.zeros(muscle_dynamics.N_CONSTANTS),
+        np.zeros((0, muscle_curves.N_TABLE)),
+        np.zeros(muscle_curves.N_CONSTANTS),
     )
 
 

@@ -5,18 +5,18 @@ the stepping."""
 import numba
 import numpy as np
 
-from .muscle_dynamics import (
+from .muscle_curves import (
     DAMPING,
     F_MAX,
     INV_L_OPT,
     INV_V_MAX,
     THICKNESS,
-    cos_pennation,
-    per_muscle_array,
     active_force_length_curve,
+    cos_pennation,
     force_velocity_curve,
     passive_force_length_curve,
 )
+from .muscle_dynamics import per_muscle_array
 
 
 @numba.njit(cache=True)

@@ -29,13 +29,12 @@ import yaml
 from fes_gait.paths import config_file
 from .config_fields import ConfigFields, LineLoader
 from .joints import JOINT_DEFINITIONS, JOINT_INDEX, JOINTS, N_JOINTS, SEGMENT_INDEX, SEGMENTS
+from .muscle_curves import pack_contraction_constants, pack_muscle_table
 from .muscle_dynamics import (
     MuscleState,
     equilibrium_fibre_length,
     initial_muscle_state,
     muscle_step,
-    pack_contraction_constants,
-    pack_muscle_table,
     rigid_tendon_fibre_length,
 )
 from .muscle_forces import (

@@ -7,8 +7,8 @@ entries of the options vector and the columns of the hold table are named here t
   DAMPING_ON ... FALL_HEIGHT), range-of-motion table (9, passive.N_STOP_COLUMNS;
   passive.range_of_motion_table), hold table (9, 3; HOLD_TARGET, HOLD_STIFFNESS, HOLD_DAMPING),
   contact element points (E, 2), contact law (contact.N_LAW), muscle joint table (9, 6), muscle
-  point floats (P, 5), muscle table (M, muscle_dynamics.N_TABLE), contraction constants
-  (muscle_dynamics.N_CONSTANTS);
+  point floats (P, 5), muscle table (M, muscle_curves.N_TABLE), contraction constants
+  (muscle_curves.N_CONSTANTS);
 * model ints: the counts S, E, M, P; the start of every float part (len(FLOAT_PARTS) + 1 entries)
   and of every int part (len(INT_PARTS) + 1); then the parts INT_PARTS: segment parents (S),
   element index (E, 2: segment, foot 0 right / 1 left), muscle path start (M + 1), muscle point
@@ -25,7 +25,7 @@ code that writes and reads it and nothing else.
 import numpy as np
 from numba import njit
 
-from fes_gait.model import muscle_dynamics, muscle_geometry, passive
+from fes_gait.model import muscle_curves, muscle_geometry, passive
 from fes_gait.model.joints import N_COORDINATES, N_JOINTS
 
 # entries of the options vector (flags are 0.0 / 1.0)
@@ -153,7 +153,7 @@ def unpack_model(floats, ints):
         floats[f[11] : f[12]].reshape((n_points, 5)),
         muscle_ints,
         muscle_path_start,
-        floats[f[12] : f[13]].reshape((n_muscles, muscle_dynamics.N_TABLE)),
+        floats[f[12] : f[13]].reshape((n_muscles, muscle_curves.N_TABLE)),
         floats[f[13] : f[14]],
     )
 
