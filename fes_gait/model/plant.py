@@ -57,7 +57,7 @@ import math
 
 import numpy as np
 
-from fes_gait.model import compiled_plant, contact, plant_kernel, skeleton
+from fes_gait.model import compiled_plant, contact, plant_kernel
 from fes_gait.model.joints import (
     COORDINATES,
     JOINTS,
@@ -69,6 +69,7 @@ from fes_gait.model.joints import (
 )
 from fes_gait.model.muscle_dynamics import MuscleState
 from fes_gait.model.muscles import initial_muscle_state
+from fes_gait.model.plant_inputs import finite_array, kernel_inputs
 from fes_gait.model.plant_model import (
     DEFAULT_DT,
     GROUND_MODES,
@@ -112,105 +113,6 @@ __all__ = [
     "simulate",
     "step",
 ]
-
-
-def _array(values, shape, name):
-    array = np.asarray(values, dtype=float)
-    if array.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be finite, got {array.tolist()}")
-    return array
-
-
-def _kernel_vector(values, length, name):
-    """values as the writable C float64 (length,) array the kernel takes (finiteness: checked
-    there)."""
-    if values.__class__ is np.ndarray and values.dtype is _FLOAT64 and values.shape == (length,):
-        flags = values.flags
-        if flags.c_contiguous and flags.writeable:
-            return values
-    array = np.array(values, dtype=float)
-    if array.shape != (length,):
-        raise ValueError(f"{name} must have shape ({length},), got {array.shape}")
-    return array
-
-
-_FLOAT64 = np.dtype(np.float64)
-
-
-def _check_ground_mode(plant_model, inputs):
-    if inputs.ground_reaction is not None and plant_model.ground != "measured":
-        raise ValueError(
-            f"measured ground reactions given but PlantModel.ground is {plant_model.ground!r}; "
-            "use ground='measured' so the contact model does not act as well"
-        )
-
-
-def _point_forces(plant_model, q, point_forces):
-    """Generalised forces (12,) of PointForce items at the pose q."""
-    tau = np.zeros(N_COORDINATES)
-    for item in point_forces:
-        tau += skeleton.generalised_forces_from_point_force(
-            plant_model.skeleton,
-            q,
-            item.segment,
-            _array(item.point, (2,), "PointForce.point"),
-            _array(item.force, (2,), "PointForce.force"),
-        )
-    return tau
-
-
-def _kernel_inputs(plant_model, q, inputs):
-    """(joint moments (9,), generalised forces (12,), excitation, measured ground reaction vector)
-    for the kernel; finiteness is checked there."""
-    zero_inputs = plant_model.compiled.zero_inputs
-    if inputs is None or inputs is NO_INPUTS:
-        return zero_inputs
-    zero_moments, zero_forces, zero_excitation, zero_ground = zero_inputs
-    joint_moments = (
-        zero_moments
-        if inputs.joint_moments is None
-        else _kernel_vector(inputs.joint_moments, N_JOINTS, "inputs.joint_moments")
-    )
-    tau = (
-        zero_forces
-        if inputs.generalised_forces is None
-        else _kernel_vector(inputs.generalised_forces, N_COORDINATES, "inputs.generalised_forces")
-    )
-    if inputs.point_forces:
-        tau = tau + _point_forces(plant_model, q, inputs.point_forces)
-    if inputs.excitation is None:
-        excitation = zero_excitation
-    elif plant_model.has_builtin_muscles:
-        excitation = _kernel_vector(
-            inputs.excitation, zero_excitation.shape[0], "inputs.excitation"
-        )
-    else:
-        excitation = _array(inputs.excitation, zero_excitation.shape, "inputs.excitation")
-    ground = zero_ground
-    if inputs.ground_reaction is not None:
-        _check_ground_mode(plant_model, inputs)
-        g = inputs.ground_reaction
-        ground = _ground_vector(g.forces, g.moments, g.cop_x)
-    return joint_moments, tau, excitation, ground
-
-
-def _ground_vector(forces, moments, cop_x):
-    """contact.measured_reaction_vector without its per-value checks (done in the kernel) for
-    arrays."""
-    try:
-        vector = np.concatenate(
-            (np.ravel(forces), moments, (0.0, 0.0, 0.0) if cop_x is None else (*cop_x, 1.0)),
-            dtype=float,
-        )
-    except (TypeError, ValueError):
-        vector = None
-    if vector is None or vector.shape != (contact.N_MEASURED,) or np.shape(forces) != (2, 2):
-        return contact.measured_reaction_vector(
-            forces, moments, cop_x
-        )  # raises the error naming the field
-    return vector
 
 
 def _hook_muscle_moments(plant_model, state, excitation, dt):
@@ -276,7 +178,7 @@ def _next_state(plant_model, t, out, hook_result):
 def step(plant_model, state, inputs=None, dt=DEFAULT_DT):
     """Advance the plant by dt [s]; returns the new PlantState (raises PlantStateError on
     failure)."""
-    joint_moments, tau, excitation, ground = _kernel_inputs(plant_model, state.q, inputs)
+    joint_moments, tau, excitation, ground = kernel_inputs(plant_model, state.q, inputs)
     hook_result = None
     if plant_model.muscle_step is not None:
         hook_result = _hook_muscle_moments(plant_model, state, excitation, dt)
@@ -380,7 +282,7 @@ def simulate(plant_model, state, duration, inputs=None, dt=DEFAULT_DT, observe=N
 
 
 def _simulate_held(plant_model, state, steps, inputs, dt):
-    joint_moments, tau, excitation, ground = _kernel_inputs(plant_model, state.q, inputs)
+    joint_moments, tau, excitation, ground = kernel_inputs(plant_model, state.q, inputs)
     compiled = plant_model.compiled
     out = compiled.new_output()
     status, _, t = plant_kernel.simulate_kernel(
@@ -412,7 +314,7 @@ def reset(plant_model, q, qd=None, *, t=0.0, clearance=None, activation=0.0):
     replaced so that the lowest contact spring tip is that far above the floor (negative: pressed
     into it).
     """
-    q = _placed(plant_model, _array(q, (N_COORDINATES,), "q"), clearance)
+    q = _placed(plant_model, finite_array(q, (N_COORDINATES,), "q"), clearance)
     muscle_state = None
     if plant_model.has_builtin_muscles:
         muscle_state = initial_muscle_state(
@@ -440,7 +342,7 @@ def initial_state(
     q = np.zeros(N_COORDINATES)
     q[0] = root_x
     if segment_angles is not None:
-        q[ROOT_DOFS:] = _array(segment_angles, (N_SEGMENTS,), "segment_angles")
+        q[ROOT_DOFS:] = finite_array(segment_angles, (N_SEGMENTS,), "segment_angles")
     if muscle_state is None:
         return reset(plant_model, q, qd, t=t, clearance=clearance, activation=activation)
     return PlantState(float(t), _placed(plant_model, q, clearance), _velocities(qd), muscle_state)
@@ -458,4 +360,6 @@ def _placed(plant_model, q, clearance):
 
 
 def _velocities(qd):
-    return np.zeros(N_COORDINATES) if qd is None else _array(qd, (N_COORDINATES,), "qd").copy()
+    return (
+        np.zeros(N_COORDINATES) if qd is None else finite_array(qd, (N_COORDINATES,), "qd").copy()
+    )
