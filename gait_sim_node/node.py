@@ -43,13 +43,9 @@ from fes_gait.lockstep import Lockstep, Pace, PacingRules
 from fes_gait.model.joints import COORDINATES, JOINTS, RESIDUALS
 from fes_gait.model.plant import PlantStateError
 from fes_gait.model.plant_config import PlantOptions
-from fes_gait.model.session import (
-    CommandError,
-    GroundReactionBuffer,
-    PlantSession,
-    SessionOptions,
-    stick_figure_lines,
-)
+from fes_gait.model.session import CommandError, GroundReactionBuffer, PlantSession
+from fes_gait.model.session_options import SessionOptions
+from fes_gait.model.state_view import stick_figure_lines
 from fes_gait.parameters import dataclass_defaults, table
 from fes_gait.patient.build import build_patient_plant
 from fes_gait.patient.record import PATIENT_RECORD

@@ -26,7 +26,8 @@ from fes_gait.model.muscle_dynamics import (
 from fes_gait.model.muscle_geometry import musculotendon_geometry
 from fes_gait.model.plant import initial_state
 from fes_gait.model.plant_config import PlantOptions, build_plant_model
-from fes_gait.model.session import GroundReactionBuffer, PlantSession, SessionOptions
+from fes_gait.model.session import GroundReactionBuffer, PlantSession
+from fes_gait.model.session_options import SessionOptions
 
 
 def main():

@@ -9,7 +9,7 @@ from fes_gait.control import config
 from fes_gait.control.config import MOMENT_ANALYSIS_PLANT_FILE
 from fes_gait.control.metrics import tracking_metrics
 from fes_gait.control.tracking import prepare_tracking, track
-from fes_gait.model.session import SessionOptions, steps_per_control_for
+from fes_gait.model.session_options import SessionOptions, steps_per_control_for
 from fes_gait.paths import config_file
 
 PROXIMAL = ("body", "pelvis", "r_thigh", "l_thigh", "r_shank", "l_shank")

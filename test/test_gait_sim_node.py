@@ -9,7 +9,8 @@ import pytest
 from fes_gait.model.joints import ROOT_DOFS
 from fes_gait.model.plant import initial_state
 from fes_gait.model.plant_config import PlantOptions, build_plant_model
-from fes_gait.model.session import FEET, GroundReactionBuffer, PlantSession, SessionOptions
+from fes_gait.model.session import FEET, GroundReactionBuffer, PlantSession
+from fes_gait.model.session_options import SessionOptions
 from lockstep_controller import GROUND, HOLD_POSE, STEP_NS, holding_moments
 
 HERE = pathlib.Path(__file__).resolve().parent

@@ -15,7 +15,8 @@ from fes_gait.control.loop import answer_state, closed_loop, ground_source_of
 from fes_gait.control.sliding_mode import SwitchingState
 from fes_gait.control.tracking import prepare_tracking
 from fes_gait.model.joints import JOINTS, RESIDUALS
-from fes_gait.model.session import GroundReactionBuffer, PlantSession, SessionOptions
+from fes_gait.model.session import GroundReactionBuffer, PlantSession
+from fes_gait.model.session_options import SessionOptions
 
 DURATION = 0.08  # s: 80 control steps, contact on and off the floor at the start of a GCD cycle
 FIELDS = (

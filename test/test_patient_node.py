@@ -7,7 +7,8 @@ import numpy as np
 
 from fes_gait.model.joints import ROOT_DOFS
 from fes_gait.model.plant_config import PlantOptions
-from fes_gait.model.session import PlantSession, SessionOptions
+from fes_gait.model.session import PlantSession
+from fes_gait.model.session_options import SessionOptions
 from fes_gait.patient.build import build_patient_plant
 from lockstep_controller import holding_moments
 from test_gait_sim_node import start_pose

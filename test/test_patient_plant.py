@@ -8,7 +8,8 @@ import pytest
 
 from fes_gait.model.joints import JOINTS, N_COORDINATES, SEGMENT_INDEX
 from fes_gait.model.plant_config import PlantOptions
-from fes_gait.model.session import CommandError, PlantSession, SessionOptions
+from fes_gait.model.session import CommandError, PlantSession
+from fes_gait.model.session_options import SessionOptions
 from fes_gait.patient import initial_patient_state, patient_inputs, with_stimulation
 from fes_gait.patient.build import build_patient_plant
 from fes_gait.patient.plant import StimulationError, limited_support, spastic_excitation

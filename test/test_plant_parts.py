@@ -22,7 +22,8 @@ from fes_gait.model.joints import (
     joint_angles,
 )
 from fes_gait.model.params import load_skeleton_model
-from fes_gait.model.session import PlantSession, SessionOptions
+from fes_gait.model.session import PlantSession
+from fes_gait.model.session_options import SessionOptions
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 NAMEDTUPLE_API = {"_replace", "_fields", "_asdict", "_make"}

@@ -32,7 +32,8 @@ def test_a_time_outside_the_samples_names_what_is_held():
 def test_the_plant_session_knows_when_the_next_period_has_its_ground_reactions():
     """The session steps at t and t + 0.5 ms in a 1 ms period: both stamps must be covered."""
     from fes_gait.model.plant_config import PlantOptions
-    from fes_gait.model.session import FEET, PlantSession, SessionOptions
+    from fes_gait.model.session import FEET, PlantSession
+    from fes_gait.model.session_options import SessionOptions
 
     buffer = GroundReactionBuffer()
     session = PlantSession(

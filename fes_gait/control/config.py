@@ -19,7 +19,7 @@ Controller parameters (config/controller.yaml), all optional:
     passive_damping true, passive_ligaments true  subtract the own model's passive moments (as
                          config/plant.yaml has them; the thesis's controller does not)
 
-Plant parameters (config/plant*.yaml): those of model.session.SessionOptions / PlantOptions
+Plant parameters (config/plant*.yaml): those of model.session_options.SessionOptions / PlantOptions
 (model_params, muscle_params, muscles, ground, joint_damping, ligaments, mass, height, step_size,
 steps_per_control or control_rate_hz, apply_residuals; the node-only ones are accepted and ignored
 here). A plant file that states neither steps_per_control nor control_rate_hz follows the
@@ -38,7 +38,7 @@ from fes_gait.control.sliding_mode import SWITCHING_FUNCTIONS, SlidingModeGains
 from fes_gait.model import params
 from fes_gait.model.joints import COORDINATES, JOINTS, N_JOINTS
 from fes_gait.model.plant_config import PlantOptions
-from fes_gait.model.session import SessionOptions
+from fes_gait.model.session_options import SessionOptions
 from fes_gait.paths import config_file
 
 CONTROLLER_NODE = "sliding_mode_node"

@@ -35,12 +35,8 @@ from fes_gait.control.sliding_mode import SwitchingState
 from fes_gait.model import contact, plant
 from fes_gait.model.joints import JOINT_INDEX, N_COORDINATES, N_JOINTS
 from fes_gait.model.plant import MeasuredGroundReaction, PlantState
-from fes_gait.model.session import (
-    GroundReactionBuffer,
-    PlantSession,
-    SessionOptions,
-    steps_per_control_for,
-)
+from fes_gait.model.session import GroundReactionBuffer, PlantSession
+from fes_gait.model.session_options import SessionOptions, steps_per_control_for
 from fes_gait.patient.record import PatientRecorder
 
 PLANT_GROUND = {"measured": "measured", "model": "contact", "none": "none"}

@@ -6,10 +6,11 @@ muscles, and the plant that steps them together at 0.5 ms.
     state = step(model, initial_state(model), PlantInputs(joint_moments=moments))
 
 The plant in parts: plant_model.py (PlantModel, load_plant_model), plant_state.py (PlantState,
-PlantInputs, the errors), plant.py (step, simulate, reset, initial_state), plant_kernel.py (the
-compiled step), plant_kernel_layout.py (its array layout, stated once) and compiled_plant.py
-(CompiledPlant, the packed form the step takes); plant_config.py builds a PlantModel from a
-parameter file's PlantOptions; session.py runs one for the plant node and the library loop. The
+PlantInputs, the errors), plant.py (step, simulate, reset, initial_state), plant_inputs.py (a
+step's inputs mapped for the kernel), plant_kernel.py (the compiled step), plant_kernel_layout.py
+(its array layout, stated once) and compiled_plant.py (CompiledPlant, the packed form the step
+takes); plant_config.py builds a PlantModel from a parameter file's PlantOptions; session.py runs
+one for the plant node and the library loop (state_view.py: what it shows of its state). The
 skeleton is in params.py / skeleton.py, the joints' names and maps in joints.py, the muscles in
 muscles.py (muscle_dynamics.py steps them, muscle_curves.py holds their Hill curves).
 """

@@ -5,25 +5,20 @@ commands it is given (names travel with values; a bad command is refused with th
 never integrated), holds them zero-order between control instants, looks the measured ground
 reactions up by time, and advances one control period at a time. Simulation time is
 step_index * step_size, so stamps are exact integers of nanoseconds.
+Its options are `session_options.SessionOptions`; what it shows of a state is `state_view`.
 """
 
-import dataclasses
-import functools
 import math
 
 import numpy as np
 
-from fes_gait.model import contact, muscles, skeleton
+from fes_gait.model import contact
 from fes_gait.model.joints import (
-    COORDINATES,
     JOINTS,
     N_COORDINATES,
     N_JOINTS,
     RESIDUALS,
-    ROOT_DOFS,
-    SEGMENT_INDEX,
     generalised_forces,
-    joint_angles,
 )
 from fes_gait.model.plant import (
     MeasuredGroundReaction,
@@ -33,7 +28,8 @@ from fes_gait.model.plant import (
     simulate,
     step,
 )
-from fes_gait.model.plant_config import PlantOptions, build_plant_model
+from fes_gait.model.plant_config import build_plant_model
+from fes_gait.model.state_view import FEET, StateView
 from fes_gait.timeseries import SampleBuffer, SampleNotAvailable, nanoseconds, values_in_order
 from fes_gait.patient.plant import (
     StimulationError,
@@ -42,113 +38,15 @@ from fes_gait.patient.plant import (
     with_stimulation,
 )
 
-FALLBACKS = ("hold", "zero", "stop")
-INITIAL_STATES = ("reference", "parameters")
-FEET = ("r_foot", "l_foot")
 # the orders values are mapped to, as lists: names arrive as lists, so the usual case is one
 # comparison
 FOOT_ORDER = list(FEET)
 JOINT_ORDER = list(JOINTS)
 RESIDUAL_ORDER = list(RESIDUALS)
-# (segment, from point, to point) in the segment frame is computed from joint offsets
-STICK_FIGURE = (
-    ("body", "lumbar"),
-    ("pelvis", "r_hip"),
-    ("pelvis", "l_hip"),
-    ("r_thigh", "r_knee"),
-    ("r_shank", "r_ankle"),
-    ("r_foot", "r_toe"),
-    ("l_thigh", "l_knee"),
-    ("l_shank", "l_ankle"),
-    ("l_foot", "l_toe"),
-)
 
 
 class CommandError(ValueError):
     """A command that cannot be applied; the message names the field."""
-
-
-def steps_per_control_for(control_period, step_size):
-    """The plant steps in one control period: the controller runs at an integer fraction of the
-    plant rate (the plant holds each command over the steps in between). ValueError otherwise."""
-    steps = round(control_period / step_size) if control_period > 0 and step_size > 0 else 0
-    if steps < 1 or abs(steps * step_size - control_period) > 1e-12:
-        raise ValueError(
-            f"the control period {control_period:g} s ({1.0 / control_period:g} Hz) is "
-            "not a whole "
-            f"number of plant steps of {step_size:g} s"
-        )
-    return steps
-
-
-@dataclasses.dataclass(frozen=True)
-class SessionOptions:
-    plant: PlantOptions = PlantOptions()
-    step_size: float = 0.0005
-    steps_per_control: int = 2
-    apply_residuals: bool = True
-    fallback: str = "stop"
-    initial_state: str = "reference"
-    duration: float = 0.0
-    coordinate_names: tuple = COORDINATES
-
-    def __post_init__(self):
-        if not (self.step_size > 0 and math.isfinite(self.step_size)):
-            raise ValueError(f"step_size must be positive, got {self.step_size!r}")
-        if int(self.steps_per_control) != self.steps_per_control or self.steps_per_control < 1:
-            raise ValueError(
-                f"steps_per_control must be a positive integer, got {self.steps_per_control!r}"
-            )
-        if self.fallback not in FALLBACKS:
-            raise ValueError(f"fallback must be one of {FALLBACKS}, got {self.fallback!r}")
-        if self.initial_state not in INITIAL_STATES:
-            raise ValueError(
-                f"initial_state must be one of {INITIAL_STATES}, got {self.initial_state!r}"
-            )
-
-    @property
-    def control_period(self):
-        return self.step_size * self.steps_per_control
-
-    @property
-    def ground(self):
-        return self.plant.ground
-
-    @property
-    def muscles(self):
-        return self.plant.muscles
-
-    def scaled_to_subject(self, mass, height):
-        """The options with the reference's subject mass and height where the parameters left them
-        0."""
-        plant = self.plant
-        if plant.mass == 0.0 and math.isfinite(mass) and mass > 0:
-            plant = dataclasses.replace(plant, mass=float(mass))
-        if plant.height == 0.0 and math.isfinite(height) and height > 0:
-            plant = dataclasses.replace(plant, height=float(height))
-        return dataclasses.replace(self, plant=plant)
-
-    @classmethod
-    def from_parameters(cls, values):
-        """From a flat parameter mapping (the node's declared parameters); unknown keys are
-        ignored. A positive `control_rate_hz` sets steps_per_control (steps_per_control_for)."""
-        plant = PlantOptions(
-            **{
-                f.name: values[f.name]
-                for f in dataclasses.fields(PlantOptions)
-                if f.name in values
-            }
-        )
-        fields = {
-            f.name: values[f.name]
-            for f in dataclasses.fields(cls)
-            if f.name in values and f.name not in ("plant", "coordinate_names")
-        }
-        if values.get("control_rate_hz", 0.0) > 0.0:
-            fields["steps_per_control"] = steps_per_control_for(
-                1.0 / values["control_rate_hz"], fields.get("step_size", cls.step_size)
-            )
-        return cls(plant=plant, **fields)
 
 
 class GroundReactionBuffer:
@@ -231,63 +129,6 @@ class GroundReactionBuffer:
         return MeasuredGroundReaction(
             forces, values[6:8], None if math.isnan(cop[0]) and math.isnan(cop[1]) else cop
         )
-
-
-class StateView:
-    """What the plant publishes about its current state. q, qd, grf and the commanded joint_moments
-    are taken when the view is made; the derived values (joint angles and centres, the muscles'
-    activation, lengths and forces) are computed on first use, so that a reader that needs q and qd
-    only (the library loop) does not pay for the muscle geometry."""
-
-    coordinate_names = COORDINATES
-    joint_names = JOINTS
-    foot_names = FEET
-
-    def __init__(self, model, state, grf, joint_moments):
-        self._model, self._state = model, state
-        self.q, self.qd, self.grf, self.joint_moments = state.q, state.qd, grf, joint_moments
-
-    @functools.cached_property
-    def joint_angles(self):
-        return joint_angles(self.q[ROOT_DOFS:])
-
-    @functools.cached_property
-    def joint_velocities(self):
-        return joint_angles(self.qd[ROOT_DOFS:])
-
-    @functools.cached_property
-    def joint_positions(self):
-        """(9, 2) joint centres in the world [m]."""
-        return skeleton.joint_positions(self._model.skeleton, self.q)
-
-    @functools.cached_property
-    def foot_contact(self):
-        return np.abs(self.grf[:, 1]) > 0.0
-
-    @property
-    def _has_muscles(self):
-        return self._model.muscle_model is not None and self._state.muscle_state is not None
-
-    @property
-    def muscle_names(self):
-        return tuple(self._model.muscle_model.names) if self._has_muscles else ()
-
-    @property
-    def muscle_activation(self):
-        return np.asarray(self._state.muscle_state.activation) if self._has_muscles else None
-
-    @functools.cached_property
-    def muscle_length(self):
-        if not self._has_muscles:
-            return None
-        return muscles.musculotendon_geometry(self._model.muscle_model, self.joint_angles)[0]
-
-    @functools.cached_property
-    def muscle_force(self):
-        if not self._has_muscles:
-            return None
-        forces = self._state.muscle_forces
-        return forces if forces is not None else np.zeros(len(self._model.muscle_model.names))
 
 
 class PlantSession:
@@ -524,22 +365,3 @@ class PlantSession:
         if grf is None:
             grf = np.zeros((2, 3)) if self.model.ground == "none" else np.full((2, 3), np.nan)
         return StateView(self.model, state, grf, self.last_command[0])
-
-
-def stick_figure_lines(session):
-    """Segment lines [(start (2,), end (2,)), ...] in the thesis frame for the current pose."""
-    model = session.model.skeleton
-    q = session.state.q
-    origins = skeleton.segment_origins(model, q)
-    joints = skeleton.joint_positions(model, q)
-    lines = []
-    for segment, joint in STICK_FIGURE:
-        lines.append((origins[SEGMENT_INDEX[segment]], joints[JOINTS.index(joint)]))
-    for toe in (
-        "r_toe",
-        "l_toe",
-    ):  # toe segment: from the toe joint to its farthest contact element
-        points = model.contact.element_points[model.contact.element_segments == SEGMENT_INDEX[toe]]
-        tip = points[np.argmax(points[:, 0])]
-        lines.append((origins[SEGMENT_INDEX[toe]], skeleton.point_position(model, q, toe, tip)))
-    return lines
