@@ -9,7 +9,8 @@ import pytest
 from fes_gait.model.joints import ROOT_DOFS
 from fes_gait.model.plant import initial_state
 from fes_gait.model.plant_config import PlantOptions, build_plant_model
-from fes_gait.model.session import FEET, GroundReactionBuffer, PlantSession, SessionOptions
+from fes_gait.model.session import FEET, GroundReactionBuffer, PlantSession
+from fes_gait.model.session_options import SessionOptions
 from lockstep_controller import GROUND, HOLD_POSE, STEP_NS, holding_moments
 
 HERE = pathlib.Path(__file__).resolve().parent
@@ -153,9 +154,8 @@ def test_node_refuses_bad_commands_and_stops_on_timeout(ros_processes):
         """
 import math, rclpy, time
 from fes_gait_interfaces.msg import ControlMoments, PlantState
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from node_common.qos import RELIABLE as qos
 rclpy.init(); node = rclpy.create_node('bad_controller')
-qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 pub = node.create_publisher(ControlMoments, '/control/moments', qos)
 def answer(m):
     bad = ControlMoments(header=m.header, joint_names=list(m.joint_names), moments=[math.nan] * 9)
