@@ -313,8 +313,7 @@ class GaitSimNode(Node):
         return response
 
     def on_stop(self, reason):
-        self.health.publish()
-        self.get_logger().info(f"{reason}: {self.health.summary()}")
+        self.health.report_stop(reason)
         pacer = getattr(self, "pacer", None)  # None: the parameters were refused
         if getattr(self, "mode", "") == "lockstep" and (
             pacer.rules.wait_for_stimulation or pacer.fallback_steps

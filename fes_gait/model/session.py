@@ -18,7 +18,9 @@ from fes_gait.model.joints import (
     N_COORDINATES,
     N_JOINTS,
     RESIDUALS,
+    ROOT_DOFS,
     generalised_forces,
+    joint_angles,
 )
 from fes_gait.model.plant import (
     MeasuredGroundReaction,
