@@ -11,18 +11,6 @@ to 36 mm into their reach; so each foot is lifted until its own springs carry ju
 raises its ankle that far (`_leg_lifts`, smoothed over LIFT_SMOOTHING of the cycle), and the
 root is solved again on the plain springs.
 
-Double support: the lifts only raise a foot, and between the leading heel strike and the
-trailing toe off (both shares 1) the split of the weight was left to the GCD's angles on this
-model's segments, which press the leading foot up to 13 mm into the floor and leave the trailing
-one carrying nothing from 9 % of the cycle (vicon_normal.gcd; its toe off is at 15.5 %): the
-leading foot then carried 1.50 body weights. So in double support each foot's static springs are
-made to carry a share that passes from the trailing foot to the leading one by the contact model's
-smooth step over the whole of double support (`double_support_split`), by raising the one that
-carries more and lowering the other, with the same hip-knee rule (`_double_support_lifts`,
-faded in and out over LIFT_SMOOTHING at the window's ends). The law's vertical damping (300 N s/m
-per element against 4000 N/m, 75 ms) still takes the trailing foot's load off early while it
-rises (docs/forces.md); compensating that lag in the shares was tried and raised the peaks.
-
 No sliding stance foot: with the root moving so that the loaded elements' load-weighted
 horizontal velocity is zero, a single stance foot stands still, but in double support each foot
 slides at its own load-weighted velocity minus that mean (the GCD's angles on this model's
@@ -242,9 +230,7 @@ def double_support_split(events, phases):
         since = np.mod(np.asarray(phases) - strike, 1.0)
         inside = since < length
         rise = smooth_steps(since / length)
-        ends = smooth_steps(since / LIFT_SMOOTHING) * smooth_steps(
-            (length - since) / LIFT_SMOOTHING
-        )
+        ends = smooth_steps(since / LIFT_SMOOTHING) * smooth_steps((length - since) / LIFT_SMOOTHING)
         target[inside, lead], target[inside, 1 - lead] = rise[inside], 1.0 - rise[inside]
         fade[inside] = ends[inside, None]
     return target, fade
