@@ -105,9 +105,6 @@ def root_from_floor(reference, model, count):
     if weight > 0.0:  # shares become geometry: each foot carries its share on the plain springs
         changes, lifts = _leg_lifts(model, poses, shares, weight, support)
         poses[:, ROOT_DOFS:] += changes
-        split = _double_support_lifts(model, poses, reference.events, phases, weight, support)
-        poses[:, ROOT_DOFS:] += split
-        changes += split
         shares = np.ones_like(shares)
         slide = np.zeros((count, 2))
         for _ in range(NO_SLIDE_ITERATIONS):
@@ -175,23 +172,15 @@ def _leg_lifts(model, poses, shares, weight, support):
         elements, law.stiffness * shares[:, law.element_feet], weight, support
     )
     compression = support - root_y[:, None] - elements
+    changes = np.zeros((len(poses), N_SEGMENTS))
     lifts = np.zeros((len(poses), 2))
-    for foot in range(2):
+    for foot, side in enumerate("rl"):
         on = law.element_feet == foot
         carried = shares[:, foot] * np.maximum(compression[:, on], 0.0).sum(axis=1)
         level = static_root_heights(-compression[:, on], np.ones(on.sum()), carried, 0.0)
         lifts[:, foot] = smooth_upper_envelope(
             np.maximum(level + CLEARANCE * (1.0 - shares[:, foot]), 0.0), LIFT_SMOOTHING
         )
-    return _raised_ankles(model, poses, lifts), lifts
-
-
-def _raised_ankles(model, poses, lifts):
-    """Thigh and shank angle changes (M, 10) that raise each ankle by lifts (M, 2) [m] (negative:
-    lower it) with the foot's orientation kept, by the smallest change of the two angles
-    (Gauss-Newton on the ankle height, whose gradient is the x extents of the thigh and shank)."""
-    changes = np.zeros((len(poses), N_SEGMENTS))
-    for foot, side in enumerate("rl"):
         thigh, shank = SEGMENT_INDEX[f"{side}_thigh"], SEGMENT_INDEX[f"{side}_shank"]
         hip, knee, ankle = (JOINT_INDEX[f"{side}_{joint}"] for joint in ("hip", "knee", "ankle"))
         start = np.array([skeleton.joint_positions(model, pose)[ankle, 1] for pose in poses])
@@ -209,52 +198,7 @@ def _raised_ankles(model, poses, lifts):
             )
             changes[:, thigh] += step[:, 0]
             changes[:, shank] += step[:, 1]
-    return changes
-
-
-def double_support_split(events, phases):
-    """(M, 2) each foot's target share of the body weight in double support (heel strike of the
-    leading foot to toe off of the trailing one: the leading foot's rises from 0 to 1 by the
-    contact model's smooth step), and (M, 2) how fully it applies (1 inside, fading to 0 over
-    LIFT_SMOOTHING at both ends, 0 outside; 0 where an event is unknown)."""
-    target = np.zeros((len(phases), 2))
-    fade = np.zeros((len(phases), 2))
-    windows = (
-        (0, events.right_heel_strike, events.left_toe_off),
-        (1, events.left_heel_strike, events.right_toe_off),
-    )
-    for lead, strike, off in windows:
-        if strike is None or off is None:
-            continue
-        length = np.mod(off - strike, 1.0)
-        since = np.mod(np.asarray(phases) - strike, 1.0)
-        inside = since < length
-        rise = smooth_steps(since / length)
-        ends = smooth_steps(since / LIFT_SMOOTHING) * smooth_steps((length - since) / LIFT_SMOOTHING)
-        target[inside, lead], target[inside, 1 - lead] = rise[inside], 1.0 - rise[inside]
-        fade[inside] = ends[inside, None]
-    return target, fade
-
-
-def _double_support_lifts(model, poses, events, phases, weight, support):
-    """Thigh and shank angle changes (M, 10) that make each foot's static springs carry its
-    double-support share (`double_support_split`): the foot that carries more is raised, the one
-    that carries less lowered, by the same hip-knee rule as the lifts (module docstring, "double
-    support"). The root height, where all springs together carry the weight, does not move."""
-    law = model.contact
-    heights = np.array([contact.element_positions(model, pose) for pose in poses])[..., 1]
-    stiffness = np.broadcast_to(law.stiffness, heights.shape)
-    root_y = static_root_heights(heights, stiffness, weight, support)
-    compression = support - root_y[:, None] - heights
-    target, fade = double_support_split(events, phases)
-    lifts = np.zeros((len(poses), 2))
-    for foot in range(2):
-        on = law.element_feet == foot
-        level = static_root_heights(
-            -compression[:, on], stiffness[:, on], target[:, foot] * weight, 0.0
-        )
-        lifts[:, foot] = np.where(fade[:, foot] > 0.0, fade[:, foot] * level, 0.0)
-    return _raised_ankles(model, poses, lifts)
+    return changes, lifts
 
 
 def _no_slide_offsets(model, poses, stride_time, weight, support):
