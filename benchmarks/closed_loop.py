@@ -11,17 +11,23 @@ estimator does not feed back), composed in one process and as separate processes
 bit for bit against the library loop (q, qd, moments, residuals: `identical to the library`); their
 loop time runs from the controller's first command (its answer to the initial state) to its
 last, as the recorder received them: the control steps between them, without ROS start-up,
-discovery and the start-up handshake (reported apart). Last line:
-`real_time_factor_ros_processes: X`. Figures only; nothing is asserted.
+discovery and the start-up handshake (reported apart). Beside it, the CPU each of the graph's
+processes used per control step over that same loop (sampled from /proc every 50 ms and cut at
+the loop's first and last command), so the budget can be read on a loaded machine too, where the
+wall time says little. Last line: `real_time_factor_ros_processes: X`. Figures only; nothing is
+asserted.
 
     python benchmarks/closed_loop.py [--repeats N] [--no-ros | --ros-only]
 """
 
 import argparse
+import bisect
+import os
 import pathlib
 import shutil
 import statistics
 import tempfile
+import threading
 import time
 
 from inputs import SUBJECT01, VICON  # first: it puts the checkout first on sys.path
@@ -100,6 +106,65 @@ def main(argv=None):
         ros_factors(pathlib.Path(tempfile.mkdtemp(prefix="closed_loop_ros_")))
 
 
+def _process_label(argv):
+    """A node process's name from its command line (a console script runs as `python SCRIPT`)."""
+    names = [pathlib.Path(a.decode()).name for a in argv if a]
+    if names and names[0].startswith("python") and len(names) > 1:
+        names = names[1:]
+    return "recorder" if names[:3] == ["fes-gait", "bag", "record"] else names[0]
+
+
+class ChildCpu:
+    """CPU time (user + system) of this process's children, the graph's node processes, sampled
+    from /proc every `period_s` on the wall clock the bag's log times use (time.time_ns)."""
+
+    def __init__(self, period_s=0.05):
+        self.period_s = period_s
+        self.samples = {}  # pid -> (label, [wall ns], [cpu s])
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def __enter__(self):
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join()
+
+    def _run(self):
+        tick = os.sysconf("SC_CLK_TCK")
+        me = str(os.getpid())
+        while not self._stop.wait(self.period_s):
+            now = time.time_ns()
+            for entry in os.scandir("/proc"):
+                if not entry.name.isdigit():
+                    continue
+                try:
+                    stat = pathlib.Path(entry.path, "stat").read_text()
+                    fields = stat[stat.rindex(")") + 2 :].split()
+                    if fields[1] != me:  # the parent's pid
+                        continue
+                    if entry.name not in self.samples:
+                        argv = pathlib.Path(entry.path, "cmdline").read_bytes().split(b"\0")
+                        self.samples[entry.name] = (_process_label(argv), [], [])
+                except (OSError, ValueError, IndexError):
+                    continue  # ended between the listing and the read
+                _, times, cpu = self.samples[entry.name]
+                times.append(now)
+                cpu.append((int(fields[11]) + int(fields[12])) / tick)
+
+    def between(self, start_ns, end_ns):
+        """{label: CPU seconds between the two wall times} (the samples nearest inside them)."""
+        used = {}
+        for label, times, cpu in self.samples.values():
+            first = bisect.bisect_left(times, start_ns)
+            last = bisect.bisect_right(times, end_ns) - 1
+            if last > first:
+                used[label] = used.get(label, 0.0) + cpu[last] - cpu[first]
+        return used
+
+
 def ros_factors(folder):
     """The subject01 run through the ROS graph, composed and as processes; `folder` (with the
     nodes' logs) is removed after a good run and kept, its path printed, after a failed one."""
@@ -124,7 +189,7 @@ def ros_factors(folder):
     factor = None
     for mode in ("composed", "processes"):
         work = pathlib.Path(folder) / mode
-        with open(pathlib.Path(folder) / f"{mode}.progress", "w") as quiet:
+        with open(pathlib.Path(folder) / f"{mode}.progress", "w") as quiet, ChildCpu() as cpu:
             run = run_ros(
                 setup,
                 SUBJECT01,
@@ -151,6 +216,17 @@ def ros_factors(folder):
             f"identical to the library: {identical}"
         )
         print(f"  real_time_factor_ros_{mode}: {factor:.3f}")
+        controls = len(run.t) - 1
+        used = cpu.between(times[0], times[-1])
+        print(
+            f"  CPU per control step over the loop: {1e6 * sum(used.values()) / controls:.0f} us "
+            "in all, "
+            + ", ".join(
+                f"{label} {1e6 * seconds / controls:.0f}"
+                for label, seconds in sorted(used.items())
+            )
+            + f" (load average {os.getloadavg()[0]:.1f})"
+        )
     shutil.rmtree(folder)
     print(f"real_time_factor_ros_processes: {factor:.3f}")
 
