@@ -29,7 +29,7 @@ from fes_gait.model.muscles import load_muscle_model
 from fes_gait.parameters import keyword_defaults, table
 from fes_gait_interfaces.msg import ControlMoments, MuscleActivation, PlantState
 from node_common.diagnostics import InputHealth
-from node_common.parameters import declare_parameters
+from node_common.parameters import declare_parameters, use_wall_clock
 from node_common.runtime import run_node
 from fes_gait.topics import ACTIVATION_TOPIC, MOMENTS_TOPIC, STATE_TOPIC
 from node_common.qos import DEEP_INPUT, DEEP_OUTPUT
@@ -73,6 +73,9 @@ class ActivationNode(Node):
         super().__init__(
             "activation_node", automatically_declare_parameters_from_overrides=True, **kwargs
         )
+        # it reads no clock (its estimates carry the state's stamp): no /clock subscription waking
+        # it under use_sim_time
+        use_wall_clock(self)
         self.failed = False
         self.health = InputHealth(self)
         try:
@@ -84,14 +87,20 @@ class ActivationNode(Node):
             return
         self.estimator_state = initial_estimator_state(self.estimator)
         self.pairer = StampPairer(("state", "moments"), self._integer("max_pending", minimum=1))
-        self.muscle_names = list(self.estimator.muscle_model.names)
-        self.muscle_groups = list(self.estimator.groups.muscle_group_names())
-        self.group_names = list(self.estimator.groups.names)
+        # one message, its names set once, refilled for every estimate (publish serialises it at
+        # once)
+        self.message = MuscleActivation(
+            strategy=self.estimator.strategy,
+            muscle_names=list(self.estimator.muscle_model.names),
+            muscle_groups=list(self.estimator.groups.muscle_group_names()),
+            group_names=list(self.estimator.groups.names),
+            joint_names=list(JOINTS),
+        )
         self.publisher = self.create_publisher(MuscleActivation, ACTIVATION_TOPIC, DEEP_OUTPUT)
         self.create_subscription(ControlMoments, MOMENTS_TOPIC, self._on_moments, DEEP_INPUT)
         self.create_subscription(PlantState, STATE_TOPIC, self._on_state, DEEP_INPUT)
         self.get_logger().info(
-            f"strategy {self.estimator.strategy}, {len(self.group_names)} groups, "
+            f"strategy {self.estimator.strategy}, {len(self.message.group_names)} groups, "
             f"filter {self.estimator.cutoff_hz:g} Hz, moment pre-filter "
             f"{self.estimator.moment_cutoff_hz:g} Hz, "
             f"moments {'net' if self.estimator.moments_include_passive else 'active'}"
@@ -196,16 +205,11 @@ class ActivationNode(Node):
         except Exception as error:  # never let one message end the node: count it instead
             self.health.failure(f"estimate at {stamp * 1e-9:.9f} s", error)
             return
-        message = MuscleActivation()
+        message = self.message
         message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
-        message.strategy = self.estimator.strategy
-        message.muscle_names = self.muscle_names
-        message.muscle_groups = self.muscle_groups
         message.activation = estimate.activation.tolist()
         message.excitation = estimate.excitation.tolist()
-        message.group_names = self.group_names
         message.group_activation = estimate.group_activation.tolist()
-        message.joint_names = list(JOINTS)
         message.reserve_moments = estimate.reserve_moments.tolist()
         self.publisher.publish(message)
 

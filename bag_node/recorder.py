@@ -6,7 +6,10 @@
   1 s of a 1 kHz topic queued in DDS while the writer is busy; 0 = keep_all).
 - Messages are taken in batches: every BATCH_PERIOD_S the recorder empties every queue (an
   executor wake-up per message cost more CPU than the writing, CPU a 1 kHz loop on the same
-  cores needs). Timestamps do not move: log_time is the middleware's receive time.
+  cores needs). Timestamps do not move: log_time is the middleware's receive time. The raw
+  subscriptions belong to a second node that no executor spins (only the batches take from
+  them), so the recorder's own node (timers, services) runs on rclpy's EventsExecutor: a
+  Python executor rebuilt its wait set at every batch, which cost more than the batch.
 - Each message is stored as received (raw=True, no deserialisation): log_time = the rmw
   receive timestamp, publish_time = the publisher's source timestamp, MCAP sequence = the
   publication sequence number (mod 2**32), so gaps from a publisher are visible afterwards.
@@ -26,7 +29,7 @@ import sys
 import time
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -53,6 +56,9 @@ class Recorder(Node):
         self.gaps = SequenceGaps()
         self._recorded = {}
         self._reported = set()
+        # the raw subscriptions' node: never spun (EventsExecutor cannot hand a callback its
+        # MessageInfo), take_queued empties its queues
+        self.reader = Node("fes_gait_bag_recorder_reader", context=self.context)
         self._discovery = self.create_timer(options.discovery_period_s, self.discover)
         self.create_timer(options.flush_period_s / 2, writer.flush_if_due)
         self.discover()
@@ -76,7 +82,7 @@ class Recorder(Node):
         type_hash = str(publishers[0].topic_type_hash)
         # Subscribe first so a failure leaves no empty topic in the bag; no callback can run
         # before add_topic returns (callbacks run on this executor thread).
-        subscription = self.create_subscription(
+        subscription = self.reader.create_subscription(
             cls,
             topic,
             functools.partial(self._on_message, topic),
@@ -92,7 +98,7 @@ class Recorder(Node):
                 allow_missing_definition=True,
             )
         except ValueError:
-            self.destroy_subscription(subscription)
+            self.reader.destroy_subscription(subscription)
             raise
         self._recorded[topic] = subscription
         if not decodable:
@@ -137,11 +143,10 @@ class Recorder(Node):
 
 
 def spin_batch(executor, node: Recorder) -> None:
-    """Timers (discovery, flush) and the first ready message, then every queued message, then a
-    pause."""
-    executor.spin_once(timeout_sec=0.05)
+    """A pause of at most BATCH_PERIOD_S that runs a timer falling due (discovery, flush), then
+    every queued message."""
+    executor.spin_once(timeout_sec=BATCH_PERIOD_S)
     node.take_queued()
-    time.sleep(BATCH_PERIOD_S)
 
 
 def record(options: RecordOptions) -> int:
@@ -161,7 +166,7 @@ def record(options: RecordOptions) -> int:
         definition_source=msgdefs.default_source(dict(options.msg_dirs)),
     )
     node = Recorder(options, writer)
-    executor = SingleThreadedExecutor()
+    executor = EventsExecutor()
     executor.add_node(node)
     deadline = None if options.duration_s is None else time.monotonic() + options.duration_s
     try:
@@ -178,6 +183,7 @@ def record(options: RecordOptions) -> int:
             f"written), publication sequence gaps {node.gaps.missing or 'none'}"
         )
         executor.shutdown()
+        node.reader.destroy_node()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -202,6 +202,12 @@ class GaitSimNode(Node):
         self.timing_file = value["timing_file"]
         self.timing = LoopTiming() if self.timing_file and self.mode == "realtime" else None
         self.clock_rate = float(value["clock_rate_hz"])
+        # read once, as every other parameter: a parameter lookup per step cost more than the
+        # numbers it gave (docs/ros_timing.md)
+        self.publish_muscles = bool(value["publish_muscles"])
+        self.joint_state_rate = float(value["joint_state_rate_hz"])
+        self.marker_rate = float(value["marker_rate_hz"])
+        self.state_message = None  # the PlantState refilled at every step after the first
 
         self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, SHALLOW)
         self.state_pub = self.create_publisher(PlantStateMsg, STATE_TOPIC, RELIABLE)
@@ -610,9 +616,9 @@ class GaitSimNode(Node):
                 )
 
     def _wall(self):
-        """The wall time [s] the pacer runs on (the node's clock: the wall clock, the plant owns
-        sim time)."""
-        return self.get_clock().now().nanoseconds * 1e-9
+        """The wall time [s] the pacer runs on: monotonic (the plant owns sim time; a wall clock
+        that an NTP step moves would make a wait look longer or shorter than it was)."""
+        return time.monotonic()
 
     def _listeners_ready(self):
         """Start-up: every listener expected on /gait/state and /control/moments subscribes (and,
@@ -651,32 +657,43 @@ class GaitSimNode(Node):
             setattr(message, name, np.asarray(getattr(report, name), dtype=float).tolist())
         self.patient_pub.publish(message)
 
-    def _publish_state(self):
-        session = self.session
-        view = session.view()
-        stamp = stamp_from_seconds(session.t)
-        message = PlantStateMsg()
-        message.header.stamp = stamp
-        message.header.frame_id = "world"
-        message.step = session.step_index
-        message.coordinate_names = list(view.coordinate_names)
+    def _state_message(self, view):
+        """The PlantState of the current instant. Its names are set once: after the first step the
+        same message is refilled (publish serialises it at once, so nothing holds the old values),
+        while the initial state's own message stays as it was for the handshake's offers."""
+        message = self.state_message
+        if message is None or self.session.step_index == 0:
+            message = PlantStateMsg()
+            message.header.frame_id = "world"
+            message.coordinate_names = list(view.coordinate_names)
+            message.joint_names = list(view.joint_names)
+            message.foot_names = list(view.foot_names)
+            if self.publish_muscles and view.muscle_names:
+                message.muscle_names = list(view.muscle_names)
+            self.state_message = None if self.session.step_index == 0 else message
+        message.header.stamp = stamp_from_seconds(self.session.t)
+        message.step = self.session.step_index
         message.position = view.q.tolist()
         message.velocity = view.qd.tolist()
-        message.joint_names = list(view.joint_names)
         message.joint_angles = view.joint_angles.tolist()
         message.joint_velocities = view.joint_velocities.tolist()
         message.joint_position_x = view.joint_positions[:, 0].tolist()
         message.joint_position_y = view.joint_positions[:, 1].tolist()
-        message.foot_names = list(view.foot_names)
         message.grf_force_x = view.grf[:, 0].tolist()
         message.grf_force_y = view.grf[:, 1].tolist()
         message.grf_cop_x = view.grf[:, 2].tolist()
         message.foot_contact = [bool(c) for c in view.foot_contact]
-        if self.get_parameter("publish_muscles").value and view.muscle_names:
-            message.muscle_names = list(view.muscle_names)
+        if message.muscle_names:
             message.muscle_activation = view.muscle_activation.tolist()
             message.muscle_length = view.muscle_length.tolist()
             message.muscle_force = view.muscle_force.tolist()
+        return message
+
+    def _publish_state(self):
+        session = self.session
+        view = session.view()
+        message = self._state_message(view)
+        stamp = message.header.stamp
         if self.timing is not None:
             self.timing.state_published(session.stamp_ns(), time.monotonic_ns())
         self.state_pub.publish(message)
@@ -700,7 +717,7 @@ class GaitSimNode(Node):
             if session.step_index == 0:
                 self.offered = (message, events, clock)
             self.pacer.published(self._wall(), session.stamp_ns())
-        if session.every(self.get_parameter("joint_state_rate_hz").value):
+        if session.every(self.joint_state_rate):
             self.joint_state_pub.publish(
                 JointState(
                     header=message.header,
@@ -718,10 +735,7 @@ class GaitSimNode(Node):
         # the stick figure costs ~0.25 ms to build and serialize: only for someone listening
         # (volatile QoS:
         # a later subscriber would not get earlier markers anyway)
-        if (
-            session.every(self.get_parameter("marker_rate_hz").value)
-            and self.marker_pub.get_subscription_count()
-        ):
+        if session.every(self.marker_rate) and self.marker_pub.get_subscription_count():
             self.marker_pub.publish(
                 stick_figure_markers(stick_figure_lines(session), message.header)
             )

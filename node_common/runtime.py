@@ -33,12 +33,15 @@ import threading
 import traceback
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 BAD_PARAMETERS_EXIT = 2
+CHECK_PERIOD_S = 0.05  # wall time within which a stop signal, a finish or a failure ends the spin
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
@@ -93,16 +96,28 @@ def spin_nodes(factories, args=None):
 
 
 def _spin(executor, nodes, stop, logger):
-    """Spin until a stop signal, the primary's `finished`, a node's `failed` or a callback
-    error."""
+    """Spin until a stop signal, the primary's `finished`, a node's `failed` or a callback error.
+
+    The executor runs in C++ from one call: a steady-clock timer on the primary looks every
+    CHECK_PERIOD_S for a reason to end and completes the future the spin waits on (a Python loop
+    around spin_once checked them at every event: at 1 kHz lockstep that was several checks per
+    control step, docs/ros_timing.md)."""
     primary = nodes[0]
+    done = Future()
+
+    def check():
+        if not done.done() and (
+            stop.is_set() or getattr(primary, "finished", False) or any(_failed(nodes))
+        ):
+            done.set_result(None)
+
+    timer = primary.create_timer(
+        CHECK_PERIOD_S, check, clock=Clock(clock_type=ClockType.STEADY_TIME)
+    )
     try:
-        while not stop.is_set() and rclpy.ok():
-            if getattr(primary, "finished", False):
-                return 0, "finished"
-            if any(_failed(nodes)):
-                return 1, "failed"
-            executor.spin_once(timeout_sec=0.1)
+        check()  # a node that failed in its constructor
+        while not done.done() and rclpy.ok():
+            executor.spin_until_future_complete(done, timeout_sec=CHECK_PERIOD_S)
     except ExternalShutdownException:
         return 0, "context shut down"
     except Exception as error:  # logged with the node's name by the executor; end every node
@@ -110,9 +125,15 @@ def _spin(executor, nodes, stop, logger):
             f"a callback failed, stopping every node: {error!r}\n{traceback.format_exc()}"
         )
         return 1, "callback failed"
-    return (1 if any(_failed(nodes)) else 0), (
-        "stop signal" if stop.is_set() else "context shut down"
-    )
+    finally:
+        primary.destroy_timer(timer)
+    if stop.is_set() or not done.done():
+        return (1 if any(_failed(nodes)) else 0), (
+            "stop signal" if stop.is_set() else "context shut down"
+        )
+    if getattr(primary, "finished", False):
+        return 0, "finished"
+    return 1, "failed"
 
 
 def _stop_nodes(nodes, reason):

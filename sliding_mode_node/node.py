@@ -94,6 +94,13 @@ class SlidingModeNode(Node):
         )  # rejected messages, counted: /diagnostics and the last log line
         self.inbox = ReferenceInbox(self._on_state, self._reject)
         self.publisher = self.create_publisher(ControlMoments, MOMENTS_TOPIC, RELIABLE)
+        # one message, its names set once, refilled for every answer (publish serialises it at
+        # once): building a message per step cost as much as filling it (docs/ros_timing.md)
+        self.command = ControlMoments(
+            joint_names=list(JOINTS),
+            residual_names=list(RESIDUALS),
+            coordinate_names=list(COORDINATES),
+        )
         self.create_subscription(
             ReferenceSummary, REFERENCE_SUMMARY_TOPIC, self._on_summary, LATCHED
         )
@@ -131,12 +138,10 @@ class SlidingModeNode(Node):
         except ValueError as error:
             self._reject(STATE_TOPIC, error)
             return
-        command = ControlMoments(header=message.header)
-        command.joint_names = list(JOINTS)
+        command = self.command
+        command.header = message.header
         command.moments = output.joint_moments.tolist()
-        command.residual_names = list(RESIDUALS)
         command.residuals = output.residuals.tolist()
-        command.coordinate_names = list(COORDINATES)
         command.position_error = output.error.tolist()
         command.velocity_error = output.error_rate.tolist()
         command.sliding_variable = output.sliding.tolist()
