@@ -34,97 +34,41 @@ N_COORD, N_JOINT = len(COORDINATES), len(JOINTS)
 MUSCLES = list(load_muscle_model().names)
 
 
-def state_names():
-    return {
-        "coordinate_names": list(COORDINATES),
-        "joint_names": list(JOINTS),
-        "foot_names": list(FEET),
-    }
-
-
-def state_values(rng):
-    return {
-        "position": rng.random(N_COORD).tolist(),
-        "velocity": rng.random(N_COORD).tolist(),
-        "joint_angles": rng.random(N_JOINT).tolist(),
-        "joint_velocities": rng.random(N_JOINT).tolist(),
-        "joint_position_x": rng.random(N_JOINT).tolist(),
-        "joint_position_y": rng.random(N_JOINT).tolist(),
-        "grf_force_x": rng.random(2).tolist(),
-        "grf_force_y": rng.random(2).tolist(),
-        "grf_cop_x": rng.random(2).tolist(),
-        "foot_contact": [True, False],
-    }
-
-
-def moments_names():
-    return {
-        "joint_names": list(JOINTS),
-        "residual_names": list(RESIDUALS),
-        "coordinate_names": list(COORDINATES),
-    }
-
-
-def moments_values(rng):
-    return {
-        "moments": rng.random(N_JOINT).tolist(),
-        "residuals": rng.random(3).tolist(),
-        "position_error": rng.random(N_COORD).tolist(),
-        "velocity_error": rng.random(N_COORD).tolist(),
-        "sliding_variable": rng.random(N_COORD).tolist(),
-    }
-
-
-def activation_names():
-    return {
-        "strategy": "thesis",
-        "muscle_names": MUSCLES,
-        "muscle_groups": ["group"] * len(MUSCLES),
-        "group_names": [f"group{i}" for i in range(22)],
-        "joint_names": list(JOINTS),
-    }
-
-
-def activation_values(rng):
-    return {
-        "activation": rng.random(len(MUSCLES)).tolist(),
-        "excitation": rng.random(len(MUSCLES)).tolist(),
-        "group_activation": rng.random(22).tolist(),
-        "reserve_moments": rng.random(N_JOINT).tolist(),
-    }
-
-
-def reference_names():
-    return {
-        "coordinate_names": list(COORDINATES),
-        "joint_names": list(JOINTS),
-        "foot_names": list(FEET),
-    }
-
-
-def reference_values(rng):
-    return {
-        "position": rng.random(N_COORD).tolist(),
-        "velocity": rng.random(N_COORD).tolist(),
-        "acceleration": rng.random(N_COORD).tolist(),
-        "joint_angles": rng.random(N_JOINT).tolist(),
-        "grf_force_x": rng.random(2).tolist(),
-        "grf_force_y": rng.random(2).tolist(),
-        "grf_cop_x": rng.random(2).tolist(),
-        "grf_free_moment": rng.random(2).tolist(),
-    }
-
-
-MESSAGES = (  # the loop's per-step messages; the reference is built once by the player
-    ("PlantState (/gait/state)", PlantState, state_names, state_values),
-    ("ControlMoments (/control/moments)", ControlMoments, moments_names, moments_values),
+N_GROUPS = 22  # config/muscle_groups: 10 per leg, 2 lumbar
+# per message: its names (set once) and the length of each float64[] field it fills per step
+MESSAGES = (  # the loop's per-step messages; the player builds each reference once
+    (
+        "PlantState (/gait/state)",
+        PlantState,
+        {"coordinate_names": COORDINATES, "joint_names": JOINTS, "foot_names": FEET}
+        | {"foot_contact": (True, False)},
+        {"position": N_COORD, "velocity": N_COORD, "joint_angles": N_JOINT}
+        | {"joint_velocities": N_JOINT, "joint_position_x": N_JOINT, "joint_position_y": N_JOINT}
+        | {"grf_force_x": 2, "grf_force_y": 2, "grf_cop_x": 2},
+    ),
+    (
+        "ControlMoments (/control/moments)",
+        ControlMoments,
+        {"joint_names": JOINTS, "residual_names": RESIDUALS, "coordinate_names": COORDINATES},
+        {"moments": N_JOINT, "residuals": 3, "position_error": N_COORD}
+        | {"velocity_error": N_COORD, "sliding_variable": N_COORD},
+    ),
     (
         "MuscleActivation (/muscle/activation)",
         MuscleActivation,
-        activation_names,
-        activation_values,
+        {"muscle_names": MUSCLES, "muscle_groups": ["group"] * len(MUSCLES)}
+        | {"group_names": [f"group{i}" for i in range(N_GROUPS)], "joint_names": JOINTS},
+        {"activation": len(MUSCLES), "excitation": len(MUSCLES)}
+        | {"group_activation": N_GROUPS, "reserve_moments": N_JOINT},
     ),
-    ("GaitReference (/gait/reference)", GaitReference, reference_names, reference_values),
+    (
+        "GaitReference (/gait/reference)",
+        GaitReference,
+        {"coordinate_names": COORDINATES, "joint_names": JOINTS, "foot_names": FEET},
+        {"position": N_COORD, "velocity": N_COORD, "acceleration": N_COORD}
+        | {"joint_angles": N_JOINT, "grf_force_x": 2, "grf_force_y": 2, "grf_cop_x": 2}
+        | {"grf_free_moment": 2},
+    ),
 )
 
 
@@ -134,7 +78,7 @@ def fill(message, values):
     return message
 
 
-def measure(node, executor, kind, names, values, count, reuse):
+def measure(node, executor, kind, names, lengths, count, reuse):
     """(publish, take) CPU microseconds per message."""
     rng = np.random.default_rng(0)
     qos = QoSProfile(
@@ -144,14 +88,14 @@ def measure(node, executor, kind, names, values, count, reuse):
     publisher = node.create_publisher(kind, topic, qos)
     received = []
     subscription = node.create_subscription(kind, topic, received.append, qos)
-    contents = [values(rng) for _ in range(count)]
+    contents = [{f: rng.random(n).tolist() for f, n in lengths.items()} for _ in range(count)]
     while publisher.get_subscription_count() < 1:  # matched (in this process: at once)
         executor.spin_once(timeout_sec=0.01)
-    message = kind(**names())
+    message = kind(**{name: list(values) for name, values in names.items()})
     start = time.process_time()
     for content in contents:
         if not reuse:
-            message = kind(**names())
+            message = kind(**{name: list(values) for name, values in names.items()})
         publisher.publish(fill(message, content))
     published = time.process_time() - start
     start = time.process_time()
@@ -176,9 +120,9 @@ def main(argv=None):
     executor = EventsExecutor()
     executor.add_node(node)
     try:
-        for label, kind, names, values in MESSAGES:
+        for label, kind, names, lengths in MESSAGES:
             for reuse in (False, True):
-                publish, take = measure(node, executor, kind, names, values, args.count, reuse)
+                publish, take = measure(node, executor, kind, names, lengths, args.count, reuse)
                 print(
                     f"{label}, {'reused' if reuse else 'fresh'} message: "
                     f"publish {publish:.0f} us, take {take:.0f} us CPU per message"
