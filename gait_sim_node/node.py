@@ -74,7 +74,7 @@ from fes_gait.topics import (
     STATE_TOPIC,
     STATUS_TOPIC,
 )
-from node_common.qos import LATCHED, REFERENCE_QOS, RELIABLE, SHALLOW, STATUS_QOS
+from node_common.qos import DEEP_OUTPUT, LATCHED, REFERENCE_QOS, RELIABLE, SHALLOW, STATUS_QOS
 
 FALLBACK_RUNAWAY_RAD_S = (
     50.0  # joint speed no gait reaches (peaks are ~10-20 rad/s): a fallback run that ran away
@@ -210,10 +210,10 @@ class GaitSimNode(Node):
         self.state_message = None  # the PlantState refilled at every step after the first
 
         self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, SHALLOW)
-        self.state_pub = self.create_publisher(PlantStateMsg, STATE_TOPIC, RELIABLE)
+        self.state_pub = self.create_publisher(PlantStateMsg, STATE_TOPIC, DEEP_OUTPUT)
         self.joint_state_pub = self.create_publisher(JointState, JOINT_STATES_TOPIC, SHALLOW)
         self.marker_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, SHALLOW)
-        self.events_pub = self.create_publisher(GaitEvents, GAIT_EVENTS_TOPIC, RELIABLE)
+        self.events_pub = self.create_publisher(GaitEvents, GAIT_EVENTS_TOPIC, DEEP_OUTPUT)
         self.switch_masks = None
         self.create_subscription(ControlMoments, MOMENTS_TOPIC, self._on_moments, RELIABLE)
         self.create_subscription(MuscleActivation, EXCITATION_TOPIC, self._on_excitation, RELIABLE)
@@ -226,7 +226,9 @@ class GaitSimNode(Node):
         # what the patient's profile let through each period, for the run's patient metrics
         # (fes_gait.patient.record)
         self.patient_pub = (
-            self.create_publisher(PatientReport, PATIENT_TOPIC, RELIABLE) if self.patient else None
+            self.create_publisher(PatientReport, PATIENT_TOPIC, DEEP_OUTPUT)
+            if self.patient
+            else None
         )
         if (
             self.patient

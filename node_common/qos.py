@@ -13,8 +13,10 @@ SHALLOW = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 # deep input queues: estimating a step can take longer than the lockstep loop needs for one, and
 # a keep-last queue that overflows would drop states and moments without a word
 DEEP_INPUT = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
-# a publisher that answers in bursts after falling behind (activation_node under load): a
-# keep-last history of 100 overwrote messages a lagging recorder had not yet taken
+# a publisher whose every message a recorder must get (the loop's state, commands, gait events and
+# patient reports; activation_node, which answers in bursts after falling behind): a keep-last
+# writer history of 100 dropped messages a recorder starved of CPU had not yet acknowledged (a
+# publication-sequence gap of 10-11 states and commands in a composed run at load 22-25)
 DEEP_OUTPUT = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
 # Reliable and KEEP_ALL: the reader keeps every command until it is taken (DESIGN.md 6).
 COMMAND_QOS = QoSProfile(

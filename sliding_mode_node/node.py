@@ -20,7 +20,7 @@ from node_common.parameters import declare_parameters, use_wall_clock
 from node_common.diagnostics import InputHealth
 from node_common.runtime import run_node
 from fes_gait.topics import MOMENTS_TOPIC, REFERENCE_SUMMARY_TOPIC, REFERENCE_TOPIC, STATE_TOPIC
-from node_common.qos import LATCHED, REFERENCE_QOS, RELIABLE
+from node_common.qos import DEEP_OUTPUT, LATCHED, REFERENCE_QOS, RELIABLE
 
 DESCRIPTIONS = {  # defaults: control.config.CONTROLLER_DEFAULTS; the law: config/controller.yaml
     "model_params": 'the controller\'s skeleton YAML ("": config/model_lister2004.yaml)',
@@ -93,7 +93,7 @@ class SlidingModeNode(Node):
             self
         )  # rejected messages, counted: /diagnostics and the last log line
         self.inbox = ReferenceInbox(self._on_state, self._reject)
-        self.publisher = self.create_publisher(ControlMoments, MOMENTS_TOPIC, RELIABLE)
+        self.publisher = self.create_publisher(ControlMoments, MOMENTS_TOPIC, DEEP_OUTPUT)
         # one message, its names set once, refilled for every answer (publish serialises it at
         # once): building a message per step cost as much as filling it (docs/ros_timing.md)
         self.command = ControlMoments(
