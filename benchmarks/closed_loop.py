@@ -135,6 +135,7 @@ class ChildCpu:
     def _run(self):
         tick = os.sysconf("SC_CLK_TCK")
         me = str(os.getpid())
+        own = pathlib.Path("/proc/self/cmdline").read_bytes().split(b"\0")
         while not self._stop.wait(self.period_s):
             now = time.time_ns()
             for entry in os.scandir("/proc"):
@@ -147,6 +148,8 @@ class ChildCpu:
                         continue
                     if entry.name not in self.samples:
                         argv = pathlib.Path(entry.path, "cmdline").read_bytes().split(b"\0")
+                        if argv == own:
+                            continue  # forked, not yet exec'd: named at the next sample
                         self.samples[entry.name] = (_process_label(argv), [], [])
                 except (OSError, ValueError, IndexError):
                     continue  # ended between the listing and the read
