@@ -73,7 +73,7 @@ from fes_gait.topics import (
     STATE_TOPIC,
     STATUS_TOPIC,
 )
-from node_common.qos import LATCHED, REFERENCE_QOS, RELIABLE, SHALLOW, STATUS_QOS
+from node_common.qos import DEEP_OUTPUT, LATCHED, REFERENCE_QOS, RELIABLE, SHALLOW, STATUS_QOS
 
 FALLBACK_RUNAWAY_RAD_S = (
     50.0  # joint speed no gait reaches (peaks are ~10-20 rad/s): a fallback run that ran away
@@ -201,12 +201,18 @@ class GaitSimNode(Node):
         self.timing_file = value["timing_file"]
         self.timing = LoopTiming() if self.timing_file and self.mode == "realtime" else None
         self.clock_rate = float(value["clock_rate_hz"])
+        # read once, as every other parameter: a parameter lookup per step cost more than the
+        # numbers it gave (docs/ros_timing.md)
+        self.publish_muscles = bool(value["publish_muscles"])
+        self.joint_state_rate = float(value["joint_state_rate_hz"])
+        self.marker_rate = float(value["marker_rate_hz"])
+        self.state_message = None  # the PlantState refilled at every step after the first
 
         self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, SHALLOW)
-        self.state_pub = self.create_publisher(PlantStateMsg, STATE_TOPIC, RELIABLE)
+        self.state_pub = self.create_publisher(PlantStateMsg, STATE_TOPIC, DEEP_OUTPUT)
         self.joint_state_pub = self.create_publisher(JointState, JOINT_STATES_TOPIC, SHALLOW)
         self.marker_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, SHALLOW)
-        self.events_pub = self.create_publisher(GaitEvents, GAIT_EVENTS_TOPIC, RELIABLE)
+        self.events_pub = self.create_publisher(GaitEvents, GAIT_EVENTS_TOPIC, DEEP_OUTPUT)
         self.switch_masks = None
         self.create_subscription(ControlMoments, MOMENTS_TOPIC, self._on_moments, RELIABLE)
         self.create_subscription(MuscleActivation, EXCITATION_TOPIC, self._on_excitation, RELIABLE)
@@ -219,7 +225,9 @@ class GaitSimNode(Node):
         # what the patient's profile let through each period, for the run's patient metrics
         # (fes_gait.patient.record)
         self.patient_pub = (
-            self.create_publisher(PatientReport, PATIENT_TOPIC, RELIABLE) if self.patient else None
+            self.create_publisher(PatientReport, PATIENT_TOPIC, DEEP_OUTPUT)
+            if self.patient
+            else None
         )
         if (
             self.patient
@@ -619,9 +627,9 @@ class GaitSimNode(Node):
                 )
 
     def _wall(self):
-        """The wall time [s] the pacer runs on (the node's clock: the wall clock, the plant owns
-        sim time)."""
-        return self.get_clock().now().nanoseconds * 1e-9
+        """The wall time [s] the pacer runs on: monotonic (the plant owns sim time; a wall clock
+        that an NTP step moves would make a wait look longer or shorter than it was)."""
+        return time.monotonic()
 
     def _listeners_ready(self):
         """Start-up: every listener expected on /gait/state and /control/moments subscribes (and,
@@ -662,32 +670,43 @@ class GaitSimNode(Node):
         message.fall_time = 0.0 if fall_time is None else float(fall_time)
         self.patient_pub.publish(message)
 
-    def _publish_state(self):
-        session = self.session
-        view = session.view()
-        stamp = stamp_from_seconds(session.t)
-        message = PlantStateMsg()
-        message.header.stamp = stamp
-        message.header.frame_id = "world"
-        message.step = session.step_index
-        message.coordinate_names = list(view.coordinate_names)
+    def _state_message(self, view):
+        """The PlantState of the current instant. Its names are set once: after the first step the
+        same message is refilled (publish serialises it at once, so nothing holds the old values),
+        while the initial state's own message stays as it was for the handshake's offers."""
+        message = self.state_message
+        if message is None or self.session.step_index == 0:
+            message = PlantStateMsg()
+            message.header.frame_id = "world"
+            message.coordinate_names = list(view.coordinate_names)
+            message.joint_names = list(view.joint_names)
+            message.foot_names = list(view.foot_names)
+            if self.publish_muscles and view.muscle_names:
+                message.muscle_names = list(view.muscle_names)
+            self.state_message = None if self.session.step_index == 0 else message
+        message.header.stamp = stamp_from_seconds(self.session.t)
+        message.step = self.session.step_index
         message.position = view.q.tolist()
         message.velocity = view.qd.tolist()
-        message.joint_names = list(view.joint_names)
         message.joint_angles = view.joint_angles.tolist()
         message.joint_velocities = view.joint_velocities.tolist()
         message.joint_position_x = view.joint_positions[:, 0].tolist()
         message.joint_position_y = view.joint_positions[:, 1].tolist()
-        message.foot_names = list(view.foot_names)
         message.grf_force_x = view.grf[:, 0].tolist()
         message.grf_force_y = view.grf[:, 1].tolist()
         message.grf_cop_x = view.grf[:, 2].tolist()
         message.foot_contact = [bool(c) for c in view.foot_contact]
-        if self.get_parameter("publish_muscles").value and view.muscle_names:
-            message.muscle_names = list(view.muscle_names)
+        if message.muscle_names:
             message.muscle_activation = view.muscle_activation.tolist()
             message.muscle_length = view.muscle_length.tolist()
             message.muscle_force = view.muscle_force.tolist()
+        return message
+
+    def _publish_state(self):
+        session = self.session
+        view = session.view()
+        message = self._state_message(view)
+        stamp = message.header.stamp
         if self.timing is not None:
             self.timing.state_published(session.stamp_ns(), time.monotonic_ns())
         self.state_pub.publish(message)
@@ -711,7 +730,7 @@ class GaitSimNode(Node):
             if session.step_index == 0:
                 self.offered = (message, events, clock)
             self.pacer.published(self._wall(), session.stamp_ns())
-        if session.every(self.get_parameter("joint_state_rate_hz").value):
+        if session.every(self.joint_state_rate):
             self.joint_state_pub.publish(
                 JointState(
                     header=message.header,
@@ -729,10 +748,7 @@ class GaitSimNode(Node):
         # the stick figure costs ~0.25 ms to build and serialize: only for someone listening
         # (volatile QoS:
         # a later subscriber would not get earlier markers anyway)
-        if (
-            session.every(self.get_parameter("marker_rate_hz").value)
-            and self.marker_pub.get_subscription_count()
-        ):
+        if session.every(self.marker_rate) and self.marker_pub.get_subscription_count():
             self.marker_pub.publish(
                 stick_figure_markers(stick_figure_lines(session), message.header)
             )

@@ -24,7 +24,7 @@ from node_common.parameters import declare_parameters, use_wall_clock
 from node_common.diagnostics import InputHealth
 from node_common.runtime import run_node
 from fes_gait.topics import MOMENTS_TOPIC, STATE_TOPIC
-from node_common.qos import RELIABLE
+from node_common.qos import DEEP_OUTPUT
 
 DESCRIPTIONS = {  # defaults: control.config.CONTROLLER_DEFAULTS; the law: config/controller.yaml
     "model_params": 'the controller\'s skeleton YAML ("": config/model_lister2004.yaml)',
@@ -97,7 +97,14 @@ class SlidingModeNode(Node):
             self
         )  # rejected messages, counted: /diagnostics and the last log line
         self.inbox = ReferenceInbox(self._on_state, self._reject)
-        self.publisher = self.create_publisher(ControlMoments, MOMENTS_TOPIC, RELIABLE)
+        self.publisher = self.create_publisher(ControlMoments, MOMENTS_TOPIC, DEEP_OUTPUT)
+        # one message, its names set once, refilled for every answer (publish serialises it at
+        # once): building a message per step cost as much as filling it (docs/ros_timing.md)
+        self.command = ControlMoments(
+            joint_names=list(JOINTS),
+            residual_names=list(RESIDUALS),
+            coordinate_names=list(COORDINATES),
+        )
         subscribe_reference_stream(self, self.inbox, self._on_summary)
 
     def _on_summary(self, summary):
@@ -128,12 +135,10 @@ class SlidingModeNode(Node):
         except ValueError as error:
             self._reject(STATE_TOPIC, error)
             return
-        command = ControlMoments(header=message.header)
-        command.joint_names = list(JOINTS)
+        command = self.command
+        command.header = message.header
         command.moments = output.joint_moments.tolist()
-        command.residual_names = list(RESIDUALS)
         command.residuals = output.residuals.tolist()
-        command.coordinate_names = list(COORDINATES)
         command.position_error = output.error.tolist()
         command.velocity_error = output.error_rate.tolist()
         command.sliding_variable = output.sliding.tolist()
