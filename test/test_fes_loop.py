@@ -23,6 +23,7 @@ TA_ONLY = """name: ta_only
 description: healthy, with an electrode over the right tibialis anterior (test profile)
 stimulable: [r_tibialis_anterior]
 """
+HEEL_SWITCH = FootDropSettings(trigger="heel_switch")
 
 
 @pytest.fixture(scope="module")
@@ -37,12 +38,13 @@ def foot_drop_run(tmp_path_factory):
         patient=str(profile),
         cycles=2,
         plant_params=MOMENT_ANALYSIS_PLANT_FILE,
+        foot_drop=HEEL_SWITCH,
     )
 
 
 def test_the_foot_drop_channel_is_on_from_heel_rise_to_the_ramp_end(foot_drop_run):
     record, run = foot_drop_run.fes, foot_drop_run.tracking.run
-    settings = FootDropSettings()
+    settings = HEEL_SWITCH
     channel = record.channels.index(settings.channel)
     on = record.pulse_width_us[:, channel] > 0
     heel = record.heel_closed[:, 0]

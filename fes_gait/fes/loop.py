@@ -7,12 +7,13 @@ answered the state:
 
 1. the foot switches read the state (fes_gait.fes.gait_events, what gait_sim_node publishes on
    /gait/events);
-2. the FES controller answers from what a real one could know: "foot_drop" the heel switch
-   (fes_gait.fes.foot_drop), "sliding_mode" the state, the reference and the stimulator's
-   calibration (fes_gait.fes.sliding_mode_fes), "none" nothing (the untreated condition), or a
-   user's controller: any object with `commands(t, readings, view, k)` returning a tuple of
-   ChannelCommand (readings: the (right, left) gait_events.FootReading; view: the plant state as
-   /gait/state carries it; examples/library_fes_controller.py);
+2. the FES controller answers from what a real one could know: "foot_drop" its trigger, the
+   heel switch or a tilt sensor on the shank (fes_gait.fes.foot_drop), "sliding_mode" the state,
+   the reference and the stimulator's calibration (fes_gait.fes.sliding_mode_fes), "none"
+   nothing (the untreated condition), or a user's controller: any object with
+   `commands(t, readings, view, k)` returning a tuple of ChannelCommand (readings: the (right,
+   left) gait_events.FootReading; view: the plant state as /gait/state carries it;
+   examples/library_fes_controller.py);
 3. the stimulator validates, clamps and quantises the command and runs its watchdog
    (fes_gait.fes.stimulator, as stimulator_node does); its applied channels are what the patient's
    stimulated muscles receive (charge per pulse and pulse rate, session.take_stimulation) over the
@@ -31,7 +32,12 @@ from fes_gait.control.loop import closed_loop
 from fes_gait.fes import gait_events, stimulator as stim
 from fes_gait.fes.config import load_parameters_file
 from fes_gait.fes.delivery import delivery
-from fes_gait.fes.foot_drop import FootDropSettings, FootDropState, foot_drop_step
+from fes_gait.fes.foot_drop import (
+    FootDropSettings,
+    FootDropState,
+    foot_drop_step,
+    trigger_stance,
+)
 from fes_gait.fes.sliding_mode_fes import SlidingModeFes, stimulation_plan
 from fes_gait.model.recruitment import charge_uc
 from fes_gait.model.plant_config import build_plant_model
@@ -71,7 +77,8 @@ class _FootDrop:
 
     def commands(self, t, readings, view, k):
         heel = readings[gait_events.FEET.index(self.settings.foot)].heel_closed
-        self.state, command = foot_drop_step(self.settings, self.state, t, heel)
+        stance = trigger_stance(self.settings, self.state.stance, heel, view.q, view.qd)
+        self.state, command = foot_drop_step(self.settings, self.state, t, stance)
         return (command,), None
 
 
