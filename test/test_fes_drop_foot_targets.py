@@ -54,7 +54,7 @@ def test_the_foot_drop_stimulator_gives_back_the_healthy_toe_clearance(runs, ref
 def test_on_subject01_no_heel_switch_ever_closes_so_the_tilt_trigger_is_needed(runs):
     healthy, _ = runs("subject01", "healthy")
     assert not healthy.fes.heel_closed.any()
-    treated, metrics = runs("subject01", "foot_drop")
+    treated, _ = runs("subject01", "foot_drop")
     assert (treated.fes.pulse_width_us > 0).any()
 
 

@@ -57,8 +57,9 @@ class EventsProbe(ProbeNode):
         self.events = self.node.create_publisher(GaitEvents, "/gait/events", reliable)
         self.states = self.node.create_publisher(PlantState, "/gait/state", reliable)
 
-    def play(self, heel):
-        """Publish the sequence once a subscriber listens; wait for one answer per reading."""
+    def play(self, heel, listener="events"):
+        """Publish the sequence once a subscriber listens (to the `listener` publisher: "events"
+        or "states"); wait for one answer per reading."""
         import numpy as np
 
         from fes_gait.fes.gait_events import FootSwitchConfig, GaitEventsState, update
@@ -66,8 +67,9 @@ class EventsProbe(ProbeNode):
         from node_common.gait_events import gait_events_message
         from node_common.messages import stamp_from_seconds
 
+        publisher = getattr(self, listener)
         self.spin_until(
-            lambda: self.events.get_subscription_count() > 0, 30.0, "the controller node"
+            lambda: publisher.get_subscription_count() > 0, 30.0, "the controller node"
         )
         self.spin_for(1.0)
         config, state = FootSwitchConfig(debounce_s=0.0), GaitEventsState()
@@ -132,7 +134,7 @@ def test_foot_drop_stimulator_node_follows_the_shank_tilt(ros_processes, probe):
         "trigger:=tilt",
         cwd=REPO,
     )
-    probe.play(HEEL)
+    probe.play(HEEL, listener="states")
     channels = by_time(probe.commands)
     assert len(channels) == len(HEEL)
     # the shank is tilted forward by 25 deg (0.436 rad) from 0.12 s: the ramp starts there
