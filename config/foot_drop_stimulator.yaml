@@ -4,7 +4,7 @@
 foot_drop_stimulator:
   ros__parameters:
     foot: r_foot                   # the stimulated side: heel switch's shoe / tilt sensor's shank
-    trigger: tilt                  # tilt (WalkAide: shank tilt sensor) | heel_switch (ODFS)
+    trigger: heel_switch           # heel_switch (ODFS) | tilt (WalkAide: shank tilt sensor)
     channel: 1                     # stimulator channel (config/stimulator.yaml maps it to the muscle)
     muscle: r_tibialis_anterior    # common peroneal nerve / tibialis anterior electrode
     current_ma: 60.0               # [mA] set by the clinician for a good dorsiflexion (held)

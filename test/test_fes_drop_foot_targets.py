@@ -3,8 +3,9 @@
 drop_foot_right --fes foot_drop|sliding_mode` runs), against the healthy profile on the same
 reference.
 
-- foot_drop (the shipped default: the shank tilt trigger, docs/fes_controllers.md): the right toe
-  clearance in swing within 2 mm of the healthy profile's, or above (the issue's target);
+- foot_drop with the shank tilt trigger (FootDropSettings(trigger="tilt"),
+  docs/fes_controllers.md): the right toe clearance in swing within 2 mm of the healthy
+  profile's, or above (the issue's target);
 - on subject01 the healthy right heel switch never closes (the walk's feet never load the contact
   floor), so a heel-switch stimulator could never start: the tilt trigger stimulates;
 - sliding_mode: the right ankle's largest error over the analysed cycle within a bound (the
@@ -15,6 +16,7 @@ import pytest
 
 from conftest import SHARED, SUBJECT01_IK
 from fes_gait.control.metrics import tracking_metrics
+from fes_gait.fes.foot_drop import FootDropSettings
 from fes_gait.fes.loop import track_fes
 
 REFERENCES = {"vicon": SHARED / "data" / "vicon_normal.gcd", "subject01": SUBJECT01_IK}
@@ -32,7 +34,13 @@ def runs():
             if not path.is_file():
                 pytest.skip(f"{path} is not present")
             profile, fes = ("healthy", "none") if case == "healthy" else ("drop_foot_right", case)
-            result = track_fes(path, fes=fes, patient=profile, cycles=2)
+            result = track_fes(
+                path,
+                fes=fes,
+                patient=profile,
+                cycles=2,
+                foot_drop=FootDropSettings(trigger="tilt"),
+            )
             cache[reference, case] = (result, tracking_metrics(result.tracking))
         return cache[reference, case]
 

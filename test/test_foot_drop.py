@@ -19,7 +19,12 @@ from fes_gait.model.joints import N_COORDINATES, ROOT_DOFS, SEGMENT_INDEX
 
 DT = 0.001
 SETTINGS = FootDropSettings(
-    ramp_up_s=0.1, ramp_down_s=0.2, extension_s=0.1, max_stimulation_s=1.5, pulse_width_us=300.0
+    ramp_up_s=0.1,
+    ramp_down_s=0.2,
+    extension_s=0.1,
+    max_stimulation_s=1.5,
+    pulse_width_us=300.0,
+    trigger="tilt",
 )
 
 

@@ -57,7 +57,7 @@ class FootDropSettings:
     """The clinician's settings (units in the names)."""
 
     foot: str = "r_foot"  # the stimulated side's foot (FootReading key; its shank for "tilt")
-    trigger: str = "tilt"
+    trigger: str = "heel_switch"
     channel: int = 1
     muscle: str = "r_tibialis_anterior"
     current_ma: float = 60.0
