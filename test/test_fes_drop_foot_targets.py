@@ -39,7 +39,7 @@ def runs():
                 fes=fes,
                 patient=profile,
                 cycles=2,
-                foot_drop=FootDropSettings(trigger="tilt"),
+                foot_drop=FootDropSettings(trigger="tilt", pulse_width_us=350.0),
             )
             cache[reference, case] = (result, tracking_metrics(result.tracking))
         return cache[reference, case]
