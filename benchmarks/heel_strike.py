@@ -17,8 +17,8 @@ peaks per kg, root residual peaks). Figures only; nothing is asserted.
 import numpy as np
 from inputs import VICON  # first: it puts the checkout first on sys.path
 
-from fes_gait.control.controller import TrackingTarget, control_step  # noqa: E402
-from fes_gait.control.loop import predicted_contact_forces  # noqa: E402
+from fes_gait.control.controller import TrackingTarget  # noqa: E402
+from fes_gait.control.loop import answer_state  # noqa: E402
 from fes_gait.control.sliding_mode import SwitchingState  # noqa: E402
 from fes_gait.control.tracking import prepare_tracking  # noqa: E402
 from fes_gait.model import contact  # noqa: E402
@@ -46,9 +46,16 @@ def demanded_along_the_reference(setup, cycle):
         target = TrackingTarget(
             trajectory.q[k], trajectory.qd[k], trajectory.qdd[k], trajectory.contact_loads[k]
         )
-        known, _ = predicted_contact_forces(controller, target.q, target)
-        output = control_step(
-            controller, SwitchingState(), trajectory.t[k], target.q, target.qd, target, None, known
+        output, _ = answer_state(
+            controller,
+            SwitchingState(),
+            trajectory.t[k],
+            target.q,
+            target.qd,
+            None,
+            None,
+            target,
+            "model",
         )
         moments.append(output.joint_moments)
         residuals.append(output.residuals)

@@ -21,6 +21,10 @@ One step (thesis 3.12 / 7.4, outside the control loop):
 5. the excitation that takes the previous filtered activation to this one through the activation
    dynamics (one step late by construction: live, the next activation is not known yet).
 
+Speed: steps 2-5 run as one numba kernel (`_step_kernel`) on the strategies' and filters' own
+kernels, after the capacity's kernel (docs/library_speed.md); the filters' design and start (scipy)
+stay in Python, and happen only at the first steps and after a gap.
+
 Offline (:func:`estimate_series` with ``zero_lag=True``) the moments are pre-filtered forward and
 backward, the raw activations come from the same steps and are then filtered forward and backward,
 and each excitation takes a_k to a_{k+1}: driving the muscle model with them reproduces the
@@ -33,23 +37,25 @@ import dataclasses
 import math
 from typing import NamedTuple, Optional
 
+import numba
 import numpy as np
 
 from fes_gait.model.joints import N_JOINTS
 from fes_gait.model.muscles import load_muscle_model
 
-from .capacity import FIBRE_STATES, active_targets, muscle_capacity
+from .capacity import FIBRE_STATES, _targets_kernel, muscle_capacity
 from .filters import (
+    _excitation_kernel,
+    _lowpass_step_kernel,
     excitation_for_activation,
-    nan_to_zero,
     lowpass_initial_state,
     lowpass_sections,
-    lowpass_step,
+    nan_to_zero,
     zero_lag_lowpass,
 )
 from .groups import load_groups
-from .static_optimisation import DEFAULT_RESERVE_OPTIMAL_MOMENT, static_optimisation
-from .thesis import produced_active_moments, thesis_group_activations, thesis_plan
+from .static_optimisation import DEFAULT_RESERVE_OPTIMAL_MOMENT, static_optimisation_kernel
+from .thesis import thesis_plan, thesis_strategy_kernel
 
 __all__ = [
     "STRATEGIES",
@@ -191,37 +197,95 @@ def initial_estimator_state(estimator):
     return EstimatorState(math.nan, np.zeros(n), UNSTARTED, np.zeros(N_JOINTS), UNSTARTED, ())
 
 
+@numba.njit(cache=True)
+def _strategy_kernel(
+    thesis,
+    arms,
+    active,
+    passive,
+    moments,
+    include_passive,
+    summing,
+    lumbar_pair,
+    legs,
+    membership,
+    w,
+    warm_starts,
+    count,
+):
+    """raw_activations on arrays (capacity.active_targets, then the strategy): (targets finite,
+    activation (94,), reserve (9,), multipliers (9,))."""
+    n_joints = moments.shape[0]
+    passive_moments = np.dot(arms.T, passive) if include_passive else np.zeros(n_joints)
+    targets, requested, finite = _targets_kernel(moments, passive_moments, include_passive)
+    if not finite:
+        return False, np.empty(0), np.empty(0), np.empty(0)
+    active_moments = arms * active.reshape(-1, 1)  # MuscleCapacity.active_moments
+    if thesis:
+        units, reserve = thesis_strategy_kernel(
+            active_moments, targets, requested, summing, lumbar_pair, legs, membership
+        )
+        return True, units, reserve, np.zeros(n_joints)
+    units, reserve, multipliers, _, _ = static_optimisation_kernel(
+        active_moments, targets, requested, w, warm_starts, count
+    )
+    return True, units, reserve, multipliers
+
+
+_NO_PLAN = (np.zeros((0, 0)), np.zeros(2, dtype=np.int64), np.zeros((0, 15), dtype=np.int64))
+
+
+def _strategy_arguments(estimator, multipliers):
+    """_strategy_kernel's arguments after the capacity and the moments."""
+    plan = estimator.plan
+    thesis = plan is not None
+    warm = np.zeros((2, N_JOINTS))
+    for k, start in enumerate(multipliers[:2]):
+        warm[k] = start
+    return (
+        estimator.moments_include_passive,
+        *((plan.summing, plan.lumbar_pair, plan.table) if thesis else _NO_PLAN),
+        estimator.groups.membership,
+        estimator.reserve_optimal_moment**2,
+        warm,
+        min(len(multipliers), 2),
+    )
+
+
+def _targets_error(moments):
+    return ValueError(f"moments must be finite or NaN (not requested), got {moments}")
+
+
 def raw_activations(estimator, capacity, moments, multipliers=()):
     """(activation (94,), reserve_moments (9,), multipliers (9,)) of the strategy at one capacity;
     ``multipliers``: static-optimisation warm starts (EstimatorState.multipliers)."""
-    targets, requested = active_targets(capacity, moments, estimator.moments_include_passive)
-    if estimator.strategy == "thesis":
-        moments = estimator.plan.group_moments(capacity)
-        group_activation = thesis_group_activations(estimator.plan, capacity, targets, moments)
-        reserve = np.where(
-            requested,
-            targets - produced_active_moments(estimator.plan, capacity, group_activation, moments),
-            np.nan,
-        )
-        return estimator.groups.expand(group_activation), reserve, np.zeros(N_JOINTS)
-    result = static_optimisation(
-        capacity,
-        targets,
-        requested,
-        reserve_optimal_moment=estimator.reserve_optimal_moment,
-        multipliers=multipliers,
+    moments = np.asarray(moments, dtype=float)
+    if moments.shape != (N_JOINTS,):
+        raise ValueError(f"moments must have shape ({N_JOINTS},), got {moments.shape}")
+    finite, units, reserve, found = _strategy_kernel(
+        estimator.plan is not None,
+        capacity.moment_arms,
+        capacity.active_force,
+        capacity.passive_force,
+        moments,
+        *_strategy_arguments(estimator, multipliers),
     )
-    return result.activation, result.reserve_moments, result.multipliers
+    if not finite:
+        raise _targets_error(moments)
+    return units, reserve, found
 
 
-def _causal_lowpass(cutoff_hz, order, running, dt, previous, x):
-    """(filtered x, the filter's next CausalLowpass); no filtering at the first sample, the filter
-    then starting at rest at ``previous`` (the last output).
+_NO_SECTIONS, _NO_FILTER_STATE = np.zeros((0, 6)), np.zeros((0, 2, 0))
+
+
+def _filter_start(cutoff_hz, order, running, dt, previous):
+    """(sections, state) of this step's causal low-pass, or (None, None) for no filtering: none
+    at the first sample, the filter then starting at rest at ``previous`` (the last output).
 
     A gap in the stream longer than the filter can span (2 f_c dt >= 1: missed messages) restarts
     the filter at the new sample, as at the first one, instead of refusing every later sample."""
     if cutoff_hz == 0.0 or math.isnan(dt) or 2.0 * cutoff_hz * dt >= 1.0:
-        return x, UNSTARTED
+        return None, None
     sections = running.sections
     if (
         sections is None or abs(dt - running.dt) > 1e-9 * dt
@@ -230,14 +294,108 @@ def _causal_lowpass(cutoff_hz, order, running, dt, previous, x):
     state = (
         running.state if running.state is not None else lowpass_initial_state(sections, previous)
     )
-    filtered, state = lowpass_step(sections, state, x)
-    return filtered, CausalLowpass(dt, sections, state)
+    return sections, state
 
 
+@numba.njit(cache=True)
 def _requested_only(moments, filtered):
     """The filter runs on 0 where a joint is not requested (NaN), so that NaN never enters its
-    state; the output keeps the NaN there."""
-    return np.where(np.isnan(moments), np.nan, filtered)
+    state; the output keeps the NaN there (1-D arrays)."""
+    out = np.empty(moments.shape[0])
+    for j in range(moments.shape[0]):
+        out[j] = math.nan if math.isnan(moments[j]) else filtered[j]
+    return out
+
+
+@numba.njit(cache=True)
+def _causal_step(sections, state, x):
+    """(filtered x, next state): the low-pass step, or x itself with no sections."""
+    if sections.shape[0] == 0:
+        return x, state
+    return _lowpass_step_kernel(sections, state, x)
+
+
+@numba.njit(cache=True)
+def _step_kernel(
+    moments,
+    moment_sections,
+    moment_state,
+    previous,
+    activation_sections,
+    activation_state,
+    dt,
+    rate,
+    averaging_t,
+    thesis,
+    arms,
+    active,
+    passive,
+    include_passive,
+    summing,
+    lumbar_pair,
+    legs,
+    membership,
+    w,
+    warm_starts,
+    count,
+):
+    """estimate_step's steps 2-5 (module docstring) after the capacity. Returns (targets finite,
+    pre-filtered moments, their filter state, raw activation, reserve, multipliers, the
+    activations' filter state, activation, excitation, excitation clipped, group means)."""
+    smooth, moment_state = _causal_step(moment_sections, moment_state, nan_to_zero(moments))
+    requested_only = _requested_only(moments, smooth)
+    finite, raw, reserve, multipliers = _strategy_kernel(
+        thesis,
+        arms,
+        active,
+        passive,
+        requested_only,
+        include_passive,
+        summing,
+        lumbar_pair,
+        legs,
+        membership,
+        w,
+        warm_starts,
+        count,
+    )
+    n = previous.shape[0]
+    activation, excitation, clipped = np.empty(n), np.empty(n), np.zeros(n, dtype=np.bool_)
+    if not finite:
+        return (
+            False,
+            requested_only,
+            moment_state,
+            raw,
+            reserve,
+            multipliers,
+            activation_state,
+            activation,
+            excitation,
+            clipped,
+            np.empty(0),
+        )
+    filtered, activation_state = _causal_step(activation_sections, activation_state, raw)
+    for i in range(n):
+        value = filtered[i]
+        activation[i] = 0.0 if value < 0.0 else (1.0 if value > 1.0 else value)
+    if math.isnan(dt):
+        excitation[:] = activation
+    else:
+        excitation, clipped = _excitation_kernel(previous, activation, dt, rate)
+    return (
+        True,
+        smooth,
+        moment_state,
+        raw,
+        reserve,
+        multipliers,
+        activation_state,
+        activation,
+        excitation,
+        clipped,
+        np.dot(activation, averaging_t),
+    )
 
 
 def estimate_step(estimator, state, t, joint_angles, moments):
@@ -247,48 +405,61 @@ def estimate_step(estimator, state, t, joint_angles, moments):
     dt = t - state.t if not math.isnan(state.t) else math.nan
     if not (math.isnan(dt) or dt > 0.0):
         raise ValueError(f"time must increase: {t!r} s after {state.t!r} s")
-    moments = np.asarray(moments, dtype=float)
+    moments = np.array(moments, dtype=float)  # a copy: one array type for the kernel
     if moments.shape != (N_JOINTS,):
         raise ValueError(f"moments must have shape ({N_JOINTS},), got {moments.shape}")
-    smooth, moment_filter = _causal_lowpass(
-        estimator.moment_cutoff_hz,
-        estimator.filter_order,
-        state.moment_filter,
-        dt,
-        state.moments,
-        nan_to_zero(moments),
-    )
     capacity = muscle_capacity(
         estimator.muscle_model, joint_angles, state.activation, estimator.fibre_state
     )
-    raw, reserve, multipliers = raw_activations(
-        estimator, capacity, _requested_only(moments, smooth), state.multipliers
+    order = estimator.filter_order
+    moment_sections, moment_state = _filter_start(
+        estimator.moment_cutoff_hz, order, state.moment_filter, dt, state.moments
     )
-    filtered, activation_filter = _causal_lowpass(
-        estimator.cutoff_hz,
-        estimator.filter_order,
-        state.activation_filter,
-        dt,
-        state.activation,
+    activation_sections, activation_state = _filter_start(
+        estimator.cutoff_hz, order, state.activation_filter, dt, state.activation
+    )
+    (
+        finite,
+        smooth,
+        moment_state,
         raw,
+        reserve,
+        multipliers,
+        activation_state,
+        activation,
+        excitation,
+        clipped,
+        group_activation,
+    ) = _step_kernel(
+        moments,
+        _NO_SECTIONS if moment_sections is None else moment_sections,
+        _NO_FILTER_STATE if moment_state is None else moment_state,
+        state.activation,
+        _NO_SECTIONS if activation_sections is None else activation_sections,
+        _NO_FILTER_STATE if activation_state is None else activation_state,
+        dt,
+        estimator.muscle_model.activation_rate,
+        estimator.groups.averaging.T,
+        estimator.plan is not None,
+        capacity.moment_arms,
+        capacity.active_force,
+        capacity.passive_force,
+        *_strategy_arguments(estimator, state.multipliers),
     )
-    activation = np.clip(filtered, 0.0, 1.0)
-    if math.isnan(dt):
-        excitation, clipped = activation.copy(), np.zeros(activation.shape, dtype=bool)
-    else:
-        excitation, clipped = excitation_for_activation(
-            state.activation, activation, dt, estimator.muscle_model.activation_rate
-        )
+    if not finite:
+        raise _targets_error(smooth)
     new_state = EstimatorState(
         t,
         activation,
-        activation_filter,
+        UNSTARTED
+        if activation_sections is None
+        else CausalLowpass(dt, activation_sections, activation_state),
         smooth,
-        moment_filter,
+        UNSTARTED if moment_sections is None else CausalLowpass(dt, moment_sections, moment_state),
         (multipliers,) + state.multipliers[:1],
     )
     return new_state, ActivationEstimate(
-        t, activation, excitation, clipped, raw, estimator.groups.group_means(activation), reserve
+        t, activation, excitation, clipped, raw, group_activation, reserve
     )
 
 
@@ -316,15 +487,13 @@ def estimate_series(estimator, t, joint_angles, moments, *, zero_lag=False, stat
         if (
             estimator.moment_cutoff_hz > 0.0
         ):  # the pre-filter forward and backward, then none in the steps
-            moments = _requested_only(
-                moments,
-                zero_lag_lowpass(
-                    np.nan_to_num(moments, nan=0.0),
-                    estimator.moment_cutoff_hz,
-                    step,
-                    estimator.filter_order,
-                ),
+            filtered = zero_lag_lowpass(
+                np.nan_to_num(moments, nan=0.0),
+                estimator.moment_cutoff_hz,
+                step,
+                estimator.filter_order,
             )
+            moments = _requested_only(moments.ravel(), filtered.ravel()).reshape(moments.shape)
         steps_estimator = dataclasses.replace(estimator, moment_cutoff_hz=0.0)
     else:
         steps_estimator = estimator

@@ -30,6 +30,7 @@ __all__ = [
     "StaticOptimisationResult",
     "static_optimisation",
     "solve_dual",
+    "static_optimisation_kernel",
     "DEFAULT_RESERVE_OPTIMAL_MOMENT",
 ]
 
@@ -110,6 +111,33 @@ class StaticOptimisationResult:
         self.iterations, self.converged = iterations, converged
 
 
+@numba.njit(cache=True)
+def static_optimisation_kernel(active_moments, targets, requested, w, warm_starts, count):
+    """static_optimisation on arrays: active_moments (94, 9) (MuscleCapacity.active_moments),
+    targets (9,), requested (9,) bool, w = r_opt^2, the first ``count`` rows of warm_starts (k, 9)
+    (newest first). Returns (activation, reserve_moments, multipliers, iterations, converged)."""
+    n_joints, n_muscles = requested.shape[0], active_moments.shape[0]
+    rows = np.flatnonzero(requested)
+    reserve = np.full(n_joints, np.nan)
+    full_multipliers = np.zeros(n_joints)
+    if rows.size == 0:
+        return np.zeros(n_muscles), reserve, full_multipliers, 0, True
+    A = np.empty((rows.size, n_muscles))
+    b = np.empty(rows.size)
+    for r in range(rows.size):
+        A[r] = active_moments[:, rows[r]]
+        b[r] = targets[rows[r]]
+    warm = np.empty((count, rows.size))
+    for k in range(count):
+        for r in range(rows.size):
+            warm[k, r] = warm_starts[k, rows[r]]
+    a, lam, iterations, converged = solve_dual(A, b, w, warm, _TOLERANCE, _MAX_ITERATIONS)
+    for r in range(rows.size):
+        reserve[rows[r]] = w * lam[r]
+        full_multipliers[rows[r]] = lam[r]
+    return a, reserve, full_multipliers, iterations, converged
+
+
 def static_optimisation(
     capacity,
     targets,
@@ -128,19 +156,16 @@ def static_optimisation(
     if not reserve_optimal_moment > 0.0:
         raise ValueError(f"reserve_optimal_moment must be > 0 N m, got {reserve_optimal_moment!r}")
     requested = np.asarray(requested, dtype=bool)
-    rows = np.flatnonzero(requested)
-    n_joints, n_muscles = requested.shape[0], capacity.moment_arms.shape[0]
-    reserve = np.full(n_joints, np.nan)
-    full_multipliers = np.zeros(n_joints)
-    if rows.size == 0:
-        return StaticOptimisationResult(np.zeros(n_muscles), reserve, full_multipliers, 0, True)
-    A = np.ascontiguousarray(capacity.active_moments[:, rows].T)
-    b = np.ascontiguousarray(np.asarray(targets, dtype=float)[rows])
-    w = reserve_optimal_moment**2
-    warm = np.empty((len(multipliers), rows.size))
-    for k, start in enumerate(multipliers):
-        warm[k] = start[rows]
-    a, lam, iterations, converged = solve_dual(A, b, w, warm, _TOLERANCE, _MAX_ITERATIONS)
-    reserve[rows] = w * lam
-    full_multipliers[rows] = lam
-    return StaticOptimisationResult(a, reserve, full_multipliers, iterations, converged)
+    warm = np.array([np.asarray(m, dtype=float) for m in multipliers]).reshape(
+        len(multipliers), requested.shape[0]
+    )
+    return StaticOptimisationResult(
+        *static_optimisation_kernel(
+            capacity.active_moments,
+            np.asarray(targets, dtype=float),
+            requested,
+            reserve_optimal_moment**2,
+            warm,
+            len(multipliers),
+        )
+    )

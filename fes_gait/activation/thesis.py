@@ -45,6 +45,7 @@ __all__ = [
     "ThesisPlan",
     "thesis_plan",
     "thesis_group_activations",
+    "thesis_strategy_kernel",
     "produced_active_moments",
     "shared_pair",
     "THESIS_GROUP_IDS",
@@ -378,6 +379,26 @@ def thesis_kernel(moments, targets, lumbar_pair, legs):
             for i in range(count_a):
                 activation[groups_a[i]] = values_a[i]
     return activation
+
+
+@numba.njit(cache=True)
+def thesis_strategy_kernel(
+    active_moments, targets, requested, summing, lumbar_pair, legs, membership
+):
+    """The strategy on arrays: active_moments (94, 9) (MuscleCapacity.active_moments), active
+    targets (9,), requested (9,) bool, ThesisPlan.summing / lumbar_pair / table and
+    MuscleGroups.membership (-1: in no group). Returns (unit activations (94,), reserve moments
+    (9,): requested minus produced, NaN where not requested)."""
+    moments = np.dot(summing, active_moments)  # ThesisPlan.group_moments
+    group_activation = thesis_kernel(moments, targets, lumbar_pair, legs)
+    produced = np.dot(moments.T, group_activation)  # produced_active_moments
+    reserve = np.empty(targets.shape[0])
+    for j in range(targets.shape[0]):
+        reserve[j] = targets[j] - produced[j] if requested[j] else math.nan
+    units = np.empty(membership.shape[0])  # MuscleGroups.expand
+    for i in range(membership.shape[0]):
+        units[i] = 0.0 if membership[i] < 0 else group_activation[membership[i]]
+    return units, reserve
 
 
 def thesis_group_activations(plan, capacity, targets, group_moments=None):

@@ -30,9 +30,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fes_gait.control.controller import PREDICTED, TrackingTarget, control_step
+from fes_gait.control.controller import (
+    PREDICTED,
+    TrackingTarget,
+    control_step,
+    control_step_with_loads,
+)
 from fes_gait.control.sliding_mode import SwitchingState
-from fes_gait.model import contact, plant
+from fes_gait.model import plant
 from fes_gait.model.joints import JOINT_INDEX, N_COORDINATES, N_JOINTS
 from fes_gait.model.plant import MeasuredGroundReaction, PlantState
 from fes_gait.model.session import (
@@ -113,23 +118,6 @@ def at_the_ankles(ankles, floor_height, reaction):
     return MeasuredGroundReaction(forces, moments, None)
 
 
-def predicted_contact_forces(controller, q, target):
-    """Generalised forces (12,) of the contact model's loads along the reference
-    (target.contact_loads) on the controller's model at q, and those loads summed per foot as a
-    MeasuredGroundReaction."""
-    if target.contact_loads is None:
-        raise ValueError(
-            "the reference carries no contact loads (contact_loads 'predicted'); "
-            "use contact_loads 'sensed' or a reference stream that has them"
-        )
-    loads = np.asarray(target.contact_loads, dtype=float)
-    per_foot = loads[0::2, :2] + loads[1::2, :2]  # CONTACT_SEGMENTS: r_foot, r_toe, l_foot, l_toe
-    return (
-        contact.segment_load_forces(controller.skeleton, q, loads),
-        MeasuredGroundReaction(per_foot, np.zeros(2), None),
-    )
-
-
 def answer_state(
     controller,
     controller_state,
@@ -146,11 +134,21 @@ def answer_state(
     """The controller's answer to one plant state: what the library loop and sliding_mode_node
     both compute. plant_reactions (2, 3): the state's per-foot F_x, F_y, CoP x; joint_positions
     (9, 2): the state's joint centres (the ankles refer the ground load). Returns the output and
-    the ground load it took, per foot."""
+    the ground load it took, per foot.
+
+    With the contact model's predicted loads (target.contact_loads: per foot and toe segment,
+    each force at the foot's ankle) the controller's step adds their generalised forces on its
+    own model after `known`, and the per-foot sums of their forces are the load it took."""
     if ground == "model" and controller.contact_loads == PREDICTED:
-        predicted, sensed = predicted_contact_forces(controller, q, target)
-        known = predicted if known is None else known + predicted
-        return control_step(controller, controller_state, t, q, qd, target, None, known), sensed
+        if target.contact_loads is None:
+            raise ValueError(
+                "the reference carries no contact loads (contact_loads 'predicted'); "
+                "use contact_loads 'sensed' or a reference stream that has them"
+            )
+        output, per_foot = control_step_with_loads(
+            controller, controller_state, t, q, qd, target, None, known, target.contact_loads
+        )
+        return output, MeasuredGroundReaction(per_foot, np.zeros(2), None)
     sensed = sensed_ground_reaction(ground, plant_reactions, reference_reaction)
     ankles = np.asarray(joint_positions)[list(ANKLES)]
     at_ankles = at_the_ankles(ankles, controller.skeleton.contact.floor_height, sensed)

@@ -14,17 +14,23 @@ time and then e decays as e' = -lambda e (ideal sliding). Switching functions:
 * "super_twisting": -k1 |s|^(1/2) sgn(s) + v, v' = -k2 sgn(s) (a second-order sliding mode
   whose output is continuous); the state v is carried in SwitchingState.
 
-Everything here is per coordinate and vectorised over the 12 coordinates; the gains may differ
-per coordinate (thesis defaults lambda = 200, rho = 200, Phi = 100 everywhere).
+Everything here is per coordinate over the 12 coordinates; the gains may differ per coordinate
+(thesis defaults lambda = 200, rho = 200, Phi = 100 everywhere). The law runs as a numba kernel
+(`law_kernel`), which the controller's compiled step (fes_gait.control.controller) calls inside its
+own kernel at every 1 kHz step; `desired_acceleration` is its checked entry point.
 """
 
+import math
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from fes_gait.model.joints import COORDINATES, N_COORDINATES
 
 SWITCHING_FUNCTIONS = ("sign", "saturation", "super_twisting")
+SIGN, SATURATION, SUPER_TWISTING = range(3)  # the kernel's codes, SWITCHING_FUNCTIONS order
+GAIN_NAMES = ("lam", "rho", "phi", "boundary_layer", "twisting_k1", "twisting_k2")
 
 
 def _per_coordinate(value, name):
@@ -54,10 +60,17 @@ class SlidingModeGains:
             raise ValueError(
                 f"switching must be one of {SWITCHING_FUNCTIONS}, got {self.switching!r}"
             )
-        for name in ("lam", "rho", "phi", "boundary_layer", "twisting_k1", "twisting_k2"):
+        for name in GAIN_NAMES:
             object.__setattr__(self, name, _per_coordinate(getattr(self, name), name))
         if self.switching == "saturation" and np.any(self.boundary_layer <= 0):
             raise ValueError("boundary_layer must be positive for saturation switching")
+        table = np.array([getattr(self, name) for name in GAIN_NAMES])
+        table.setflags(write=False)
+        object.__setattr__(self, "table", table)  # (6, 12) in GAIN_NAMES order: the kernel's
+
+    @property
+    def switching_code(self):
+        return SWITCHING_FUNCTIONS.index(self.switching)
 
     @classmethod
     def from_mapping(cls, values):
@@ -65,7 +78,7 @@ class SlidingModeGains:
         default."""
         values = dict(values or {})
         kwargs = {}
-        for name in ("lam", "rho", "phi", "boundary_layer", "twisting_k1", "twisting_k2"):
+        for name in GAIN_NAMES:
             if name not in values:
                 continue
             value = values.pop(name)
@@ -92,19 +105,36 @@ class SwitchingState:
     integral: np.ndarray = field(default_factory=lambda: np.zeros(N_COORDINATES))
 
 
-def sliding_variable(gains, position_error, velocity_error):
-    return gains.lam * position_error + velocity_error
+@numba.njit(cache=True)
+def _sign(x):
+    """np.sign of a float (NaN stays NaN)."""
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else (0.0 if x == 0.0 else x))
 
 
-def _switch(gains, s, state, dt):
-    if gains.switching == "sign":
-        return gains.rho * np.sign(s), state
-    if gains.switching == "saturation":
-        return gains.rho * np.clip(s / gains.boundary_layer, -1.0, 1.0), state
-    # super-twisting: u = k1 sqrt|s| sgn(s) - v with v' = -k2 sgn(s), returned as a "switch" term
-    integral = state.integral - gains.twisting_k2 * np.sign(s) * dt
-    term = gains.twisting_k1 * np.sqrt(np.abs(s)) * np.sign(s) - integral
-    return term, SwitchingState(integral)
+@numba.njit(cache=True)
+def law_kernel(table, switching, integral, q, qd, q_ref, qd_ref, qdd_ref, dt, out):
+    """The law for every coordinate: table (6, 12) SlidingModeGains.table, switching its code,
+    integral (12,) the super-twisting state; fills out (5, 12) with q''_des, e, e', s and the next
+    integral (the same one unless super-twisting)."""
+    for i in range(q.shape[0]):
+        lam, rho, phi = table[0, i], table[1, i], table[2, i]
+        position_error = q[i] - q_ref[i]
+        velocity_error = qd[i] - qd_ref[i]
+        s = lam * position_error + velocity_error
+        next_integral = integral[i]
+        if switching == SIGN:
+            switch = rho * _sign(s)
+        elif switching == SATURATION:
+            ratio = s / table[3, i]
+            switch = rho * (-1.0 if ratio < -1.0 else (1.0 if ratio > 1.0 else ratio))
+        else:  # u = k1 sqrt|s| sgn(s) - v with v' = -k2 sgn(s), returned as a "switch" term
+            next_integral = integral[i] - table[5, i] * _sign(s) * dt
+            switch = table[4, i] * math.sqrt(abs(s)) * _sign(s) - next_integral
+        out[0, i] = qdd_ref[i] - (lam + phi) * velocity_error - phi * lam * position_error - switch
+        out[1, i] = position_error
+        out[2, i] = velocity_error
+        out[3, i] = s
+        out[4, i] = next_integral
 
 
 def desired_acceleration(gains, state, q, qd, q_ref, qd_ref, qdd_ref, dt):
@@ -112,17 +142,14 @@ def desired_acceleration(gains, state, q, qd, q_ref, qd_ref, qdd_ref, dt):
 
     dt is the control period, used only by the super-twisting integral.
     """
-    position_error = np.asarray(q) - q_ref
-    velocity_error = np.asarray(qd) - qd_ref
-    s = sliding_variable(gains, position_error, velocity_error)
-    switch, new_state = _switch(gains, s, state, dt)
-    qdd = (
-        np.asarray(qdd_ref)
-        - (gains.lam + gains.phi) * velocity_error
-        - gains.phi * gains.lam * position_error
-        - switch
-    )
-    return qdd, position_error, velocity_error, s, new_state
+    vectors = [
+        np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (N_COORDINATES,)))
+        for v in (state.integral, q, qd, q_ref, qd_ref, qdd_ref)
+    ]
+    out = np.empty((5, N_COORDINATES))
+    law_kernel(gains.table, gains.switching_code, *vectors, float(dt), out)
+    new_state = SwitchingState(out[4]) if gains.switching == "super_twisting" else state
+    return out[0], out[1], out[2], out[3], new_state
 
 
 def steady_error_under_disturbance(gains, disturbance_acceleration):
