@@ -43,7 +43,13 @@ import numpy as np
 from fes_gait.model.joints import N_JOINTS
 from fes_gait.model.muscles import load_muscle_model
 
-from .capacity import FIBRE_STATES, _targets_kernel, muscle_capacity
+from .capacity import (
+    FIBRE_STATES,
+    MuscleCapacity,
+    _equilibrium_capacity_kernel,
+    _targets_kernel,
+    muscle_capacity,
+)
 from .filters import (
     _excitation_kernel,
     _lowpass_step_kernel,
@@ -233,22 +239,20 @@ def _strategy_kernel(
 
 
 _NO_PLAN = (np.zeros((0, 0)), np.zeros(2, dtype=np.int64), np.zeros((0, 15), dtype=np.int64))
+_NO_WARM_STARTS = np.zeros((0, N_JOINTS))
 
 
 def _strategy_arguments(estimator, multipliers):
     """_strategy_kernel's arguments after the capacity and the moments."""
     plan = estimator.plan
-    thesis = plan is not None
-    warm = np.zeros((2, N_JOINTS))
-    for k, start in enumerate(multipliers[:2]):
-        warm[k] = start
+    count = min(len(multipliers), 2)
     return (
         estimator.moments_include_passive,
-        *((plan.summing, plan.lumbar_pair, plan.table) if thesis else _NO_PLAN),
+        *(_NO_PLAN if plan is None else (plan.summing, plan.lumbar_pair, plan.table)),
         estimator.groups.membership,
         estimator.reserve_optimal_moment**2,
-        warm,
-        min(len(multipliers), 2),
+        np.array(multipliers[:2], dtype=float) if count else _NO_WARM_STARTS,
+        count,
     )
 
 
@@ -276,6 +280,8 @@ def raw_activations(estimator, capacity, moments, multipliers=()):
 
 
 _NO_SECTIONS, _NO_FILTER_STATE = np.zeros((0, 6)), np.zeros((0, 2, 0))
+_NO_ANGLES = np.zeros(N_JOINTS)
+_IN_KERNEL = MuscleCapacity(np.zeros((0, N_JOINTS)), np.zeros(0), np.zeros(0), np.zeros(0))
 
 
 def _filter_start(cutoff_hz, order, running, dt, previous):
@@ -317,6 +323,8 @@ def _causal_step(sections, state, x):
 
 @numba.njit(cache=True)
 def _step_kernel(
+    angles,
+    kernel_arrays,
     moments,
     moment_sections,
     moment_state,
@@ -339,9 +347,33 @@ def _step_kernel(
     warm_starts,
     count,
 ):
-    """estimate_step's steps 2-5 (module docstring) after the capacity. Returns (targets finite,
+    """estimate_step's steps 1-5 (module docstring): the capacity is the equilibrium one at the
+    angles (9,) (kernel_arrays: MuscleModel.kernel_arrays) unless given (arms (94, 9), active and
+    passive force). Returns (status: 0 done, 1 a moment not finite, 2 the capacity's input bad;
     pre-filtered moments, their filter state, raw activation, reserve, multipliers, the
     activations' filter state, activation, excitation, excitation clipped, group means)."""
+    n = previous.shape[0]
+    activation, excitation, clipped = np.empty(n), np.empty(n), np.zeros(n, dtype=np.bool_)
+    if arms.shape[0] == 0:
+        joints, floats, ints, path_start, table, constants = kernel_arrays
+        arms, _, active, passive, valid = _equilibrium_capacity_kernel(
+            angles, previous, joints, floats, ints, path_start, table, constants
+        )
+        if not valid:
+            empty = np.empty(0)
+            return (
+                2,
+                empty,
+                moment_state,
+                empty,
+                empty,
+                empty,
+                activation_state,
+                activation,
+                excitation,
+                clipped,
+                empty,
+            )
     smooth, moment_state = _causal_step(moment_sections, moment_state, nan_to_zero(moments))
     requested_only = _requested_only(moments, smooth)
     finite, raw, reserve, multipliers = _strategy_kernel(
@@ -359,11 +391,9 @@ def _step_kernel(
         warm_starts,
         count,
     )
-    n = previous.shape[0]
-    activation, excitation, clipped = np.empty(n), np.empty(n), np.zeros(n, dtype=np.bool_)
     if not finite:
         return (
-            False,
+            1,
             requested_only,
             moment_state,
             raw,
@@ -384,7 +414,7 @@ def _step_kernel(
     else:
         excitation, clipped = _excitation_kernel(previous, activation, dt, rate)
     return (
-        True,
+        0,
         smooth,
         moment_state,
         raw,
@@ -408,8 +438,13 @@ def estimate_step(estimator, state, t, joint_angles, moments):
     moments = np.array(moments, dtype=float)  # a copy: one array type for the kernel
     if moments.shape != (N_JOINTS,):
         raise ValueError(f"moments must have shape ({N_JOINTS},), got {moments.shape}")
-    capacity = muscle_capacity(
-        estimator.muscle_model, joint_angles, state.activation, estimator.fibre_state
+    muscle_model = estimator.muscle_model
+    angles = np.array(joint_angles, dtype=float)  # a copy: one array type for the kernel
+    in_kernel = estimator.fibre_state == "equilibrium" and angles.shape == (N_JOINTS,)
+    capacity = (
+        _IN_KERNEL
+        if in_kernel
+        else muscle_capacity(muscle_model, joint_angles, state.activation, estimator.fibre_state)
     )
     order = estimator.filter_order
     moment_sections, moment_state = _filter_start(
@@ -419,7 +454,7 @@ def estimate_step(estimator, state, t, joint_angles, moments):
         estimator.cutoff_hz, order, state.activation_filter, dt, state.activation
     )
     (
-        finite,
+        status,
         smooth,
         moment_state,
         raw,
@@ -431,6 +466,8 @@ def estimate_step(estimator, state, t, joint_angles, moments):
         clipped,
         group_activation,
     ) = _step_kernel(
+        angles if in_kernel else _NO_ANGLES,
+        muscle_model.kernel_arrays,
         moments,
         _NO_SECTIONS if moment_sections is None else moment_sections,
         _NO_FILTER_STATE if moment_state is None else moment_state,
@@ -438,7 +475,7 @@ def estimate_step(estimator, state, t, joint_angles, moments):
         _NO_SECTIONS if activation_sections is None else activation_sections,
         _NO_FILTER_STATE if activation_state is None else activation_state,
         dt,
-        estimator.muscle_model.activation_rate,
+        muscle_model.activation_rate,
         estimator.groups.averaging.T,
         estimator.plan is not None,
         capacity.moment_arms,
@@ -446,7 +483,9 @@ def estimate_step(estimator, state, t, joint_angles, moments):
         capacity.passive_force,
         *_strategy_arguments(estimator, state.multipliers),
     )
-    if not finite:
+    if status == 2:  # the checked path says what is wrong
+        muscle_capacity(muscle_model, joint_angles, state.activation, estimator.fibre_state)
+    if status:
         raise _targets_error(smooth)
     new_state = EstimatorState(
         t,

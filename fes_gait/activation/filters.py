@@ -144,20 +144,21 @@ def excitation_for_activation(a_start, a_end, dt, rate):
 
 
 @numba.njit(cache=True)
-def _activation_step(a, u, rate, dt):
-    return u + (a - u) * math.exp(-rate * (u + 1.0) * dt)
-
-
-@numba.njit(cache=True)
 def _excitation_kernel(a_start, a_end, dt, rate):
     n = a_start.shape[0]
     excitation, clipped = np.empty(n), np.empty(n, dtype=np.bool_)
+    # a' = u + (a - u) exp(-k (u + 1) dt): the decays of u = 0 and 1 are the same for every unit
+    decay_low, decay_high = math.exp(-rate * (0.0 + 1.0) * dt), math.exp(-rate * (1.0 + 1.0) * dt)
     for i in range(n):
         start, end = a_start[i], a_end[i]
-        low, high = _activation_step(start, 0.0, rate, dt), _activation_step(start, 1.0, rate, dt)
-        target = min(max(end, low), high)
+        low, high = 0.0 + (start - 0.0) * decay_low, 1.0 + (start - 1.0) * decay_high
+        clipped[i] = (end < low - 1e-12) or (end > high + 1e-12)
+        if end <= low or end >= high:  # out of reach: u = 0 or 1 whatever Newton gives
+            excitation[i] = 0.0 if end <= low else 1.0
+            continue
         # start: the continuous-time inverse with a finite-difference rate, then Newton on the
         # exact step
+        target = end
         mean = 0.5 * (start + target)
         slope = (target - start) / (rate * dt)
         u = min(
@@ -172,7 +173,9 @@ def _excitation_kernel(a_start, a_end, dt, rate):
             decay = math.exp(-rate * (u + 1.0) * dt)
             residual = u + (start - u) * decay - target
             derivative = 1.0 - decay - (start - u) * rate * dt * decay
-            u = min(max(u - residual / derivative, 0.0), 1.0)
-        excitation[i] = 0.0 if end <= low else (1.0 if end >= high else u)
-        clipped[i] = (end < low - 1e-12) or (end > high + 1e-12)
+            step = min(max(u - residual / derivative, 0.0), 1.0)
+            if step == u:  # a fixed point: the remaining iterations would keep it
+                break
+            u = step
+        excitation[i] = u
     return excitation, clipped

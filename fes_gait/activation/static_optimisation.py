@@ -83,11 +83,14 @@ def solve_dual(A, b, w, warm_starts, tolerance, max_iterations):
         if iteration == max_iterations:
             break
         hessian = w * np.eye(m)
-        for i in range(n):
+        for i in range(n):  # the upper triangle, mirrored: the same terms in the same order
             if 0.0 < z[i] < 1.0:
                 for j in range(m):
-                    for k in range(m):
+                    for k in range(j, m):
                         hessian[j, k] += A[j, i] * A[k, i]
+        for j in range(m):
+            for k in range(j):
+                hessian[j, k] = hessian[k, j]
         step = np.linalg.solve(hessian, gradient)
         value, slope, t = _dual_value(A, b, w, lam), gradient @ step, 1.0
         while t > 1e-12 and _dual_value(A, b, w, lam + t * step) < value + _ARMIJO * t * slope:
