@@ -92,10 +92,15 @@ def solve_dual(A, b, w, warm_starts, tolerance, max_iterations):
             for k in range(j):
                 hessian[j, k] = hessian[k, j]
         step = np.linalg.solve(hessian, gradient)
-        value, slope, t = _dual_value(A, b, w, lam), gradient @ step, 1.0
-        while t > 1e-12 and _dual_value(A, b, w, lam + t * step) < value + _ARMIJO * t * slope:
+        slope, t, accepted = gradient @ step, 1.0, False
+        while t > 1e-12:  # Armijo; best_value is the dual value at lam
+            trial = _dual_value(A, b, w, lam + t * step)
+            if not trial < best_value + _ARMIJO * t * slope:
+                accepted = True
+                break
             t *= 0.5
         lam = lam + t * step
+        best_value = trial if accepted else _dual_value(A, b, w, lam)
     return a, lam, max_iterations, False
 
 
