@@ -2,6 +2,8 @@
 they replaced gave (activation_reference.py), on gait poses, random and saturating moments and
 sliding-mode switching; and bad input still gets the checked path's errors."""
 
+import math
+
 import numpy as np
 import pytest
 from activation_reference import active_targets as reference_targets
@@ -25,7 +27,8 @@ from fes_gait.activation.filters import (
     lowpass_step,
     nan_to_zero,
 )
-from fes_gait.activation.thesis import thesis_group_activations
+from fes_gait.activation.static_optimisation import static_optimisation
+from fes_gait.activation.thesis import produced_active_moments, thesis_group_activations
 from fes_gait.activation.walks import opensim_moment_stream
 from fes_gait.model.muscles import equilibrium_fibre_length, force_terms, musculotendon_geometry
 
@@ -148,42 +151,79 @@ def test_the_excitation_kernel_is_the_numpy_inverse(model):
             assert clipped.any() and not clipped.all()
 
 
-@pytest.mark.parametrize("strategy", ["thesis", "static_optimisation"])
-def test_whole_estimates_are_the_reference_paths(strategy, model, monkeypatch):
-    """estimate_series with the kernels against the same series with the replaced code patched back
-    in."""
-    import fes_gait.activation.estimator as estimator_module
-    import fes_gait.activation.thesis as thesis_module
+def reference_estimate_series(estimator, t, joint_angles, moments):
+    """The live estimate_step as it was before its kernel (a1b3193), on the checked capacity, the
+    reference oracles and the public pieces: (activation, excitation, clipped, raw, group
+    activation, reserve) stacked over the steps."""
+    rows, time, multipliers = [], math.nan, ()
+    activation, smooth = np.zeros(estimator.muscle_model.n_muscles), np.zeros(9)
+    filters = {}
 
+    def lowpass(name, cutoff, dt, previous, x):
+        if math.isnan(dt) or 2.0 * cutoff * dt >= 1.0:
+            filters.pop(name, None)
+            return x
+        last_dt, sections, state = filters.get(name, (math.nan, None, None))
+        if sections is None or abs(dt - last_dt) > 1e-9 * dt:  # a new step: re-designed
+            sections = lowpass_sections(cutoff, dt, estimator.filter_order)
+        state = lowpass_initial_state(sections, previous) if state is None else state
+        y, state = reference_lowpass_step(sections, state, x)
+        filters[name] = (dt, sections, state)
+        return y
+
+    for k in range(t.size):
+        dt, time = t[k] - time, t[k]
+        smooth = lowpass(
+            "moments", estimator.moment_cutoff_hz, dt, smooth, np.nan_to_num(moments[k], nan=0.0)
+        )
+        lengths, arms = musculotendon_geometry(estimator.muscle_model, joint_angles[k])
+        fibre = equilibrium_fibre_length(estimator.muscle_model, lengths, activation)
+        capacity = MuscleCapacity(arms, fibre, *force_terms(estimator.muscle_model, fibre))
+        targets, requested = reference_targets(
+            capacity, np.where(np.isnan(moments[k]), np.nan, smooth)
+        )
+        if estimator.strategy == "thesis":
+            groups = reference_thesis(estimator.plan, capacity, targets)
+            produced = produced_active_moments(estimator.plan, capacity, groups)
+            raw = estimator.groups.expand(groups)
+            reserve = np.where(requested, targets - produced, np.nan)
+        else:
+            result = static_optimisation(capacity, targets, requested, multipliers=multipliers)
+            raw, reserve = result.activation, result.reserve_moments
+            multipliers = (result.multipliers,) + multipliers[:1]
+        new = np.clip(lowpass("activation", estimator.cutoff_hz, dt, activation, raw), 0.0, 1.0)
+        if math.isnan(dt):
+            excitation, clipped = new.copy(), np.zeros(new.shape, dtype=bool)
+        else:
+            excitation, clipped = reference_excitation(
+                activation, new, dt, estimator.muscle_model.activation_rate
+            )
+        activation = new
+        rows.append((new, excitation, clipped, raw, estimator.groups.group_means(new), reserve))
+    return [np.array(column) for column in zip(*rows)]
+
+
+@pytest.mark.parametrize("strategy", ["thesis", "static_optimisation"])
+def test_whole_estimates_are_the_reference_paths(strategy, model):
+    """estimate_series (one kernel per step) against the step as it was, composed of the checked
+    capacity, the reference oracles and the public pieces, bit for bit; with +-20 N m switching,
+    a joint not requested and a gap in the stream that restarts the filters."""
     stream = opensim_moment_stream(
         DATA / "opensim_subject01_walk1_ik.mot", DATA / "opensim_std_subject01_InverseDynamics.sto"
     )
     count = 400
     switching = np.where(np.arange(count)[:, None] % 2 == 0, 20.0, -20.0)
     t, angles, moments = (
-        stream.t[:count],
+        stream.t[:count].copy(),
         stream.joint_angles[:count],
         stream.moments[:count] + switching,
     )
+    moments[:, 4] = np.nan
+    t[300:] += 0.05
     estimator = make_estimator(model, strategy=strategy)
     ours = estimate_series(estimator, t, angles, moments)
-
-    def checked_capacity(muscle_model, joint_angles, activation=0.0, fibre_state="equilibrium"):
-        lengths, arms = musculotendon_geometry(muscle_model, joint_angles)
-        fibre = equilibrium_fibre_length(muscle_model, lengths, activation)
-        return MuscleCapacity(arms, fibre, *force_terms(muscle_model, fibre))
-
-    monkeypatch.setattr(estimator_module, "muscle_capacity", checked_capacity)
-    monkeypatch.setattr(estimator_module, "lowpass_step", reference_lowpass_step)
-    monkeypatch.setattr(estimator_module, "excitation_for_activation", reference_excitation)
-    monkeypatch.setattr(
-        estimator_module,
-        "thesis_group_activations",
-        lambda plan, capacity, targets, group_moments: reference_thesis(plan, capacity, targets),
-    )
-    monkeypatch.setattr(estimator_module, "active_targets", reference_targets)
-    monkeypatch.setattr(estimator_module, "nan_to_zero", lambda x: np.nan_to_num(x, nan=0.0))
-    assert thesis_module.thesis_group_activations is not reference_thesis
-    wanted = estimate_series(estimator, t, angles, moments)
-    for name, got, expected in zip(ours._fields, ours, wanted):
-        assert np.array_equal(got, expected, equal_nan=True), name
+    wanted = reference_estimate_series(estimator, t, angles, moments)
+    fields = ("activation", "excitation", "excitation_clipped", "raw_activation")
+    fields += ("group_activation", "reserve_moments")
+    for name, expected in zip(fields, wanted):
+        assert np.array_equal(getattr(ours, name), expected, equal_nan=True), name
