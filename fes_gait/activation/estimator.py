@@ -350,81 +350,58 @@ def _step_kernel(
     """estimate_step's steps 1-5 (module docstring): the capacity is the equilibrium one at the
     angles (9,) (kernel_arrays: MuscleModel.kernel_arrays) unless given (arms (94, 9), active and
     passive force). Returns (status: 0 done, 1 a moment not finite, 2 the capacity's input bad;
-    pre-filtered moments, their filter state, raw activation, reserve, multipliers, the
-    activations' filter state, activation, excitation, excitation clipped, group means)."""
+    pre-filtered moments, raw activation, reserve, multipliers, the two filters' states,
+    activation, excitation, excitation clipped, group means)."""
     n = previous.shape[0]
     activation, excitation, clipped = np.empty(n), np.empty(n), np.zeros(n, dtype=np.bool_)
+    smooth = raw = reserve = multipliers = group_means = np.empty(0)  # each replaced when run
+    status = 0
     if arms.shape[0] == 0:
         joints, floats, ints, path_start, table, constants = kernel_arrays
         arms, _, active, passive, valid = _equilibrium_capacity_kernel(
             angles, previous, joints, floats, ints, path_start, table, constants
         )
-        if not valid:
-            empty = np.empty(0)
-            return (
-                2,
-                empty,
-                moment_state,
-                empty,
-                empty,
-                empty,
-                activation_state,
-                activation,
-                excitation,
-                clipped,
-                empty,
-            )
-    smooth, moment_state = _causal_step(moment_sections, moment_state, nan_to_zero(moments))
-    requested_only = _requested_only(moments, smooth)
-    finite, raw, reserve, multipliers = _strategy_kernel(
-        thesis,
-        arms,
-        active,
-        passive,
-        requested_only,
-        include_passive,
-        summing,
-        lumbar_pair,
-        legs,
-        membership,
-        w,
-        warm_starts,
-        count,
-    )
-    if not finite:
-        return (
-            1,
-            requested_only,
-            moment_state,
-            raw,
-            reserve,
-            multipliers,
-            activation_state,
-            activation,
-            excitation,
-            clipped,
-            np.empty(0),
+        status = 0 if valid else 2
+    if status == 0:
+        smooth, moment_state = _causal_step(moment_sections, moment_state, nan_to_zero(moments))
+        finite, raw, reserve, multipliers = _strategy_kernel(
+            thesis,
+            arms,
+            active,
+            passive,
+            _requested_only(moments, smooth),
+            include_passive,
+            summing,
+            lumbar_pair,
+            legs,
+            membership,
+            w,
+            warm_starts,
+            count,
         )
-    filtered, activation_state = _causal_step(activation_sections, activation_state, raw)
-    for i in range(n):
-        value = filtered[i]
-        activation[i] = 0.0 if value < 0.0 else (1.0 if value > 1.0 else value)
-    if math.isnan(dt):
-        excitation[:] = activation
-    else:
-        excitation, clipped = _excitation_kernel(previous, activation, dt, rate)
+        status = 0 if finite else 1
+    if status == 0:
+        filtered, activation_state = _causal_step(activation_sections, activation_state, raw)
+        for i in range(n):
+            value = filtered[i]
+            activation[i] = 0.0 if value < 0.0 else (1.0 if value > 1.0 else value)
+        if math.isnan(dt):
+            excitation[:] = activation
+        else:
+            excitation, clipped = _excitation_kernel(previous, activation, dt, rate)
+        group_means = np.dot(activation, averaging_t)
+    states = (moment_state, activation_state)
     return (
-        0,
+        status,
         smooth,
-        moment_state,
         raw,
         reserve,
         multipliers,
-        activation_state,
+        states,
         activation,
         excitation,
         clipped,
-        np.dot(activation, averaging_t),
+        group_means,
     )
 
 
@@ -453,19 +430,7 @@ def estimate_step(estimator, state, t, joint_angles, moments):
     activation_sections, activation_state = _filter_start(
         estimator.cutoff_hz, order, state.activation_filter, dt, state.activation
     )
-    (
-        status,
-        smooth,
-        moment_state,
-        raw,
-        reserve,
-        multipliers,
-        activation_state,
-        activation,
-        excitation,
-        clipped,
-        group_activation,
-    ) = _step_kernel(
+    out = _step_kernel(
         angles if in_kernel else _NO_ANGLES,
         muscle_model.kernel_arrays,
         moments,
@@ -483,10 +448,12 @@ def estimate_step(estimator, state, t, joint_angles, moments):
         capacity.passive_force,
         *_strategy_arguments(estimator, state.multipliers),
     )
+    status, smooth, raw, reserve, multipliers, (moment_state, activation_state) = out[:6]
+    activation, excitation, clipped, group_activation = out[6:]
     if status == 2:  # the checked path says what is wrong
         muscle_capacity(muscle_model, joint_angles, state.activation, estimator.fibre_state)
     if status:
-        raise _targets_error(smooth)
+        raise _targets_error(moments)
     new_state = EstimatorState(
         t,
         activation,
