@@ -204,23 +204,11 @@ def initial_estimator_state(estimator):
 
 
 @numba.njit(cache=True)
-def _strategy_kernel(
-    thesis,
-    arms,
-    active,
-    passive,
-    moments,
-    include_passive,
-    summing,
-    lumbar_pair,
-    legs,
-    membership,
-    w,
-    warm_starts,
-    count,
-):
-    """raw_activations on arrays (capacity.active_targets, then the strategy): (targets finite,
-    activation (94,), reserve (9,), multipliers (9,))."""
+def _strategy_kernel(thesis, arms, active, passive, moments, strategy):
+    """raw_activations on arrays (capacity.active_targets, then the strategy; strategy: the
+    tuple of _strategy_arguments): (targets finite, activation (94,), reserve (9,), multipliers
+    (9,))."""
+    include_passive, summing, lumbar_pair, legs, membership, w, warm_starts, count = strategy
     n_joints = moments.shape[0]
     passive_moments = np.dot(arms.T, passive) if include_passive else np.zeros(n_joints)
     targets, requested, finite = _targets_kernel(moments, passive_moments, include_passive)
@@ -243,7 +231,7 @@ _NO_WARM_STARTS = np.zeros((0, N_JOINTS))
 
 
 def _strategy_arguments(estimator, multipliers):
-    """_strategy_kernel's arguments after the capacity and the moments."""
+    """_strategy_kernel's last argument: the strategy's constants and warm starts, one tuple."""
     plan = estimator.plan
     count = min(len(multipliers), 2)
     return (
@@ -272,7 +260,7 @@ def raw_activations(estimator, capacity, moments, multipliers=()):
         capacity.active_force,
         capacity.passive_force,
         moments,
-        *_strategy_arguments(estimator, multipliers),
+        _strategy_arguments(estimator, multipliers),
     )
     if not finite:
         raise _targets_error(moments)
@@ -338,14 +326,7 @@ def _step_kernel(
     arms,
     active,
     passive,
-    include_passive,
-    summing,
-    lumbar_pair,
-    legs,
-    membership,
-    w,
-    warm_starts,
-    count,
+    strategy,
 ):
     """estimate_step's steps 1-5 (module docstring): the capacity is the equilibrium one at the
     angles (9,) (kernel_arrays: MuscleModel.kernel_arrays) unless given (arms (94, 9), active and
@@ -370,14 +351,7 @@ def _step_kernel(
             active,
             passive,
             _requested_only(moments, smooth),
-            include_passive,
-            summing,
-            lumbar_pair,
-            legs,
-            membership,
-            w,
-            warm_starts,
-            count,
+            strategy,
         )
         status = 0 if finite else 1
     if status == 0:
@@ -446,7 +420,7 @@ def estimate_step(estimator, state, t, joint_angles, moments):
         capacity.moment_arms,
         capacity.active_force,
         capacity.passive_force,
-        *_strategy_arguments(estimator, state.multipliers),
+        _strategy_arguments(estimator, state.multipliers),
     )
     status, smooth, raw, reserve, multipliers, (moment_state, activation_state) = out[:6]
     activation, excitation, clipped, group_activation = out[6:]
