@@ -195,7 +195,12 @@ def _control_kernel(
     integral,
     period,
     inputs,
-    tree,
+    parents,
+    offsets,
+    coms,
+    masses,
+    inertias,
+    gravity,
     reaction,
     floor_height,
     known,
@@ -209,14 +214,13 @@ def _control_kernel(
     limits,
 ):
     """control_step's steps 1-4 (module docstring) in one call. inputs (5, 12): q, q', and the
-    target's q, q', q''; tree: skeleton.tree_arrays; reaction (N_MEASURED,) or empty:
+    target's q, q', q''; then skeleton.tree_arrays; reaction (N_MEASURED,) or empty:
     the measured ground (contact.measured_reaction_vector); known (12,) or empty: other known
     generalised forces; loads (4, 3) or empty: the contact model's loads along the reference
     (added after known, as loop.answer_state adds them). Returns (ok, law (5, 12), moments,
     demanded, saturated, residuals, per-foot loads (2, 2)); ok False (nothing valid) when an
     input is not finite."""
     q, qd, q_ref, qd_ref, qdd_ref = inputs[0], inputs[1], inputs[2], inputs[3], inputs[4]
-    parents, offsets, coms, masses, inertias, gravity = tree
     n = q.shape[0]
     ok = all_finite(inputs.ravel()) and all_finite(known) and all_finite(loads.ravel())
     law = np.empty((5, n))
@@ -306,7 +310,7 @@ def control_step_with_loads(
         controller_state.integral,
         controller.period,
         inputs,
-        controller._tree,
+        *controller._tree,  # separate arguments: a tuple argument costs numba a slow typeof
         _NONE if reaction is None else reaction,
         controller.skeleton.contact.floor_height,
         known_array,
