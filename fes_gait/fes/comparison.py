@@ -48,10 +48,11 @@ def run_cases(
     controller_params=None,
     cases=CASES,
     log=print,
+    **fes_options,
 ):
     """({case: FesResult}, {case: why it failed}) for the cases (name, profile or None for
     `patient`, fes controller); a case whose simulation fails is reported, and the others still
-    run."""
+    run. fes_options: further arguments of fes_gait.fes.loop.track_fes for every case."""
     from fes_gait.fes.loop import track_fes
     from fes_gait.model.plant import PlantStateError
 
@@ -70,6 +71,7 @@ def run_cases(
                 cycles=cycles,
                 plant_params=plant_params,
                 controller_params=controller_params,
+                **fes_options,
             )
         except PlantStateError as error:
             failures[name] = f"the simulation failed: {error}"

@@ -109,6 +109,74 @@ class _Untreated:
         return (), None
 
 
+class _FixedReplay:
+    """Fixed stimulation: the inner controller answers up to and through `cycle` (0-based), and
+    its commands of that cycle, by control instant within the cycle, are then replayed open loop
+    every cycle (the same pattern each cycle, blind to fatigue; the long walk's baseline)."""
+
+    def __init__(self, inner, cycle, stride_s, period_s):
+        self.inner, self.cycle = inner, cycle
+        self.stride, self.period = stride_s, period_s
+        self.recorded = []
+
+    def commands(self, t, readings, view, k):
+        cycle = int(t / self.stride + 1e-9)
+        if cycle <= self.cycle:
+            commands, step = self.inner.commands(t, readings, view, k)
+            if cycle == self.cycle:
+                self.recorded.append(commands)
+            return commands, step
+        slot = int(round((t - cycle * self.stride) / self.period))
+        return self.recorded[min(slot, len(self.recorded) - 1)], None
+
+
+class CycleWatch:
+    """Each gait cycle's fes_gait.fes.metrics.per_cycle row as the cycle ends, given to
+    `each_cycle(row)` while the run goes on (a long walk cut short still reports the cycles it
+    made). It keeps the rows closed_loop records (q, the error q - q_ref, the patient's fitness)
+    for that; the last cycle's row is the final result's."""
+
+    def __init__(self, setup, experiment, count, each_cycle):
+        self.setup, self.experiment, self.each_cycle = setup, experiment, each_cycle
+        self.q = np.zeros((count, len(setup.stream.q[0])))
+        self.fitness = None
+        self.stride = setup.reference.stride_time
+        self.cycle = 0
+
+    def each_control(self, k, session, view):
+        self.experiment.each_control(k, session, view)
+        self.q[k] = view.q
+        report = session.patient_report
+        if k > 0 and report is not None:
+            if self.fitness is None:
+                self.fitness = np.zeros((len(self.q), len(report.fitness)))
+            self.fitness[k - 1] = report.fitness  # the period k-1 -> k (the loop's row k-1)
+        cycle = int(k * self.setup.controller.period / self.stride + 1e-9)
+        if cycle > self.cycle and cycle < self.setup.reference.cycles:
+            self.each_cycle(self._row(k, self.cycle))
+            self.cycle = cycle
+
+    def _row(self, count, cycle):
+        from types import SimpleNamespace
+
+        from fes_gait.fes.metrics import per_cycle
+
+        setup = self.setup
+        run = SimpleNamespace(
+            t=np.arange(count) * setup.controller.period,
+            q=self.q[:count],
+            error=self.q[:count] - np.asarray(setup.stream.q[:count]),
+            patient=None if self.fitness is None else {"fitness": self.fitness[:count]},
+        )
+        partial = SimpleNamespace(
+            run=run,
+            reference=setup.reference,
+            controller=setup.controller,
+            plant_model=setup.plant_model,
+        )
+        return per_cycle(partial, self.experiment.record(count), cycles=(cycle,))[0]
+
+
 def controller_plan(profile, plant_options, stimulator_config):
     """The sliding-mode controller's StimulationPlan for a patient profile: the clinician's
     assessment (the profile's capacity and stimulated strength, not the plant's state), the
@@ -139,7 +207,15 @@ class FesExperiment:
     """The FES side of one run (module docstring); `each_control` is closed_loop's hook."""
 
     def __init__(
-        self, name, setup, stimulator_config, count, *, foot_drop=None, switch_config=None
+        self,
+        name,
+        setup,
+        stimulator_config,
+        count,
+        *,
+        foot_drop=None,
+        switch_config=None,
+        fixed_after_cycle=None,
     ):
         user = None
         if not isinstance(name, str):
@@ -179,6 +255,19 @@ class FesExperiment:
             )
         else:
             self.controller = _Untreated()
+        if fixed_after_cycle is not None:
+            if not 1 <= fixed_after_cycle < setup.reference.cycles:
+                raise ValueError(
+                    f"fixed_after_cycle must be a cycle of the run before its last "
+                    f"(1..{setup.reference.cycles - 1}), got {fixed_after_cycle!r}"
+                )
+            self.controller = _FixedReplay(
+                self.controller,
+                fixed_after_cycle - 1,
+                setup.reference.stride_time,
+                setup.controller.period,
+            )
+            self.name = f"{self.name} fixed after cycle {fixed_after_cycle}"
         self.stimulable = set() if setup.patient is None else set(setup.patient.stimulation_index)
         n_channels = len(stimulator_config.channels)
         self.rows = {
@@ -260,19 +349,38 @@ class FesResult:
 
 
 def track_fes(
-    reference, *, fes="none", patient=None, stimulator_params=None, foot_drop=None, **tracking
+    reference,
+    *,
+    fes="none",
+    patient=None,
+    stimulator_params=None,
+    foot_drop=None,
+    fixed_after_cycle=None,
+    each_cycle=None,
+    **tracking,
 ):
     """The library FES experiment on a reference file: `fes` one of FES_CONTROLLERS, `patient` a
     profile; tracking: the arguments of fes_gait.control.tracking.track (ground default
-    "model")."""
+    "model"). fixed_after_cycle N (1-based): the controller's stimulation of cycle N is replayed
+    open loop from cycle N+1 on (fixed stimulation). each_cycle(row): called with each cycle's
+    per-cycle metrics row as the cycle ends, but the last (CycleWatch)."""
     from fes_gait.control.tracking import prepare_tracking, result_of
 
     tracking.setdefault("ground", "model")
     setup = prepare_tracking(reference, patient=patient, **tracking)
     stimulator_config, _ = load_parameters_file(stimulator_params or DEFAULT_STIMULATOR_FILE)
+    count = len(setup.stream.t)
     experiment = FesExperiment(
-        fes, setup, stimulator_config, len(setup.stream.t), foot_drop=foot_drop
+        fes,
+        setup,
+        stimulator_config,
+        count,
+        foot_drop=foot_drop,
+        fixed_after_cycle=fixed_after_cycle,
     )
+    hook = experiment.each_control
+    if each_cycle is not None:
+        hook = CycleWatch(setup, experiment, count, each_cycle).each_control
     run = closed_loop(
         setup.plant_model,
         setup.controller,
@@ -281,7 +389,7 @@ def track_fes(
         apply_residuals=setup.options.apply_residuals,
         plant_dt=setup.options.step_size,
         patient=setup.patient,
-        each_control=experiment.each_control,
+        each_control=hook,
     )
     result = result_of(setup, run)
     parameters = dict(

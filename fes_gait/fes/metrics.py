@@ -6,9 +6,10 @@ fractions of the reference's cycle (0 = the cycle's start, right heel strike); t
 stimulator's counters over the whole run (commands, clamps, watchdog stops, refused channels).
 Per cycle of the whole walk (`per_cycle`): the largest joint angle error [deg], the largest right
 ankle error [deg], the right and left toe clearance over swing [mm], the charge [uC] of every
-channel together and the lowest fitness of a stimulated muscle at the cycle's end, so fatigue over
-a long walk shows as a trend, and the cycle where the stimulated muscles run out of strength as
-the tracking error's rise.
+channel together, the largest current of any channel [mA], the RMS of the right ankle's deficit
+the stimulation could not give [N m] (sliding_mode only) and the lowest fitness of a stimulated
+muscle at the cycle's end, so fatigue over a long walk shows as a trend, and the cycle where the
+stimulated muscles run out of strength as the unmet deficit's and the tracking error's rise.
 """
 
 import numpy as np
@@ -55,11 +56,12 @@ def channel_metrics(record, rows, phase, period_s):
     return entries
 
 
-def per_cycle(result, record):
+def per_cycle(result, record, cycles=None):
     """Per gait cycle of the walk: largest joint error and right ankle error [deg], toe clearance
     [mm] per side, charge [uC], lowest fitness of a stimulated muscle at the cycle's end (None
     without a patient's stimulated muscles). A run a fall ended has rows only for the cycles it
-    reached."""
+    reached. cycles: the 0-based cycles to give rows for (default all), so a run in progress
+    (fes_gait.fes.loop.CycleWatch) reports each cycle once, as it ends."""
     from fes_gait.patient.metrics import clearance_over_swing
 
     run, reference = result.run, result.reference
@@ -67,7 +69,7 @@ def per_cycle(result, record):
     stride = reference.stride_time
     index = np.minimum((run.t / stride).astype(int), reference.cycles - 1)
     rows = []
-    for cycle in range(reference.cycles):
+    for cycle in range(reference.cycles) if cycles is None else cycles:
         mask = index == cycle
         if not mask.any():
             break
@@ -77,6 +79,7 @@ def per_cycle(result, record):
             swing = clearance_over_swing(result, mask, side)
             clearance[side] = None if swing is None else float(swing[1].min() * 1000.0)
         charge = float((record.charge_uc[mask] * record.frequency_hz[mask]).sum() * period)
+        unmet = record.unmet_Nm[mask][:, JOINT_INDEX["r_ankle"]]
         fitness = (
             None
             if run.patient is None or not run.patient["fitness"].size
@@ -89,6 +92,10 @@ def per_cycle(result, record):
                 "r_ankle_max_error_deg": float(errors[:, JOINT_INDEX["r_ankle"]].max()),
                 "toe_clearance_min_mm": clearance,
                 "charge_uC": charge,
+                "peak_current_ma": float(record.current_ma[mask].max(initial=0.0)),
+                "r_ankle_unmet_rms_Nm": None
+                if np.isnan(unmet).all()
+                else float(np.sqrt(np.nanmean(unmet**2))),
                 "fitness_min": None
                 if fitness is None or not len(fitness)
                 else float(fitness[-1].min()),
