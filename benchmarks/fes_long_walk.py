@@ -36,7 +36,7 @@ import time
 
 from inputs import SUBJECT01, VICON  # noqa: F401  (first: puts the checkout first on sys.path)
 
-from fes_gait.fes.comparison import run_cases, write_report  # noqa: E402
+from fes_gait.fes.comparison import per_cycle_figure, run_cases, write_report  # noqa: E402
 
 CASES = {
     "sliding_mode": ("sliding_mode", None, "sliding_mode"),
@@ -51,6 +51,66 @@ def first_cycle_above(rows, bound_deg):
     return next(
         (row["cycle"] for row in rows[1:] if row["r_ankle_max_error_deg"] > bound_deg), None
     )
+
+
+def out_of_strength(rows, rise_deg):
+    """The first cycle from the third whose largest right ankle error exceeds the second cycle's
+    (the settled walk, before fatigue) by more than rise_deg: tracking lost as the stimulated
+    muscle tires. None if none does (or the run is shorter than three cycles)."""
+    if len(rows) < 3:
+        return None
+    settled = rows[1]["r_ankle_max_error_deg"]
+    return next(
+        (row["cycle"] for row in rows[2:] if row["r_ankle_max_error_deg"] > settled + rise_deg),
+        None,
+    )
+
+
+def first_scuff(rows):
+    """The first cycle whose right toe clearance over swing is below 0 mm (the toe catches)."""
+    return next(
+        (
+            row["cycle"]
+            for row in rows
+            if row["toe_clearance_min_mm"]["right"] is not None
+            and row["toe_clearance_min_mm"]["right"] < 0.0
+        ),
+        None,
+    )
+
+
+def rows_of_file(path):
+    """{case: rows in cycle order} of a rows file (JSON lines of write_row)."""
+    rows = {}
+    for line in pathlib.Path(path).read_text().splitlines():
+        if line.strip():
+            row = json.loads(line)
+            rows.setdefault(row.pop("case"), []).append(row)
+    return {case: sorted(case_rows, key=lambda r: r["cycle"]) for case, case_rows in rows.items()}
+
+
+def summarise(rows, bound_deg, rise_deg):
+    """Print the per-cycle table and, per case, when it lost tracking."""
+    print("cycle | " + " | ".join(f"{name}: {COLUMNS}" for name in rows))
+    for index in range(max((len(r) for r in rows.values()), default=0)):
+        cells = [
+            row_cells(rows[name][index]) if index < len(rows[name]) else "n/a" for name in rows
+        ]
+        print(f"{index + 1} | " + " | ".join(cells))
+    for name, case_rows in rows.items():
+        reached = len(case_rows)
+        for label, cycle in (
+            (f"right ankle error above {bound_deg} deg", first_cycle_above(case_rows, bound_deg)),
+            (
+                f"right ankle error {rise_deg} deg above cycle 2's (out of strength)",
+                out_of_strength(case_rows, rise_deg),
+            ),
+            ("right toe clearance below 0 mm", first_scuff(case_rows)),
+        ):
+            print(
+                f"{name}: {label} first in cycle "
+                f"{cycle if cycle is not None else 'none'} of {reached}"
+            )
 
 
 def row_cells(row):
@@ -96,9 +156,30 @@ def main(argv=None):
     parser.add_argument(
         "--bound-deg", type=float, default=2.0, help="right ankle error bound [deg] (issue 12: 2)"
     )
+    parser.add_argument(
+        "--rise-deg",
+        type=float,
+        default=1.0,
+        help="out of strength: right ankle error this much above cycle 2's [deg]",
+    )
+    parser.add_argument(
+        "--summarise",
+        metavar="ROWS",
+        nargs="+",
+        help="print the table and draw the per-cycle figure of rows files (a run going on or "
+        "cut short) into --output, and run nothing",
+    )
     parser.add_argument("--output", default="out/fes_long_walk")
     parser.add_argument("--rows", default=None, help="JSON lines file (default OUTPUT/rows.jsonl)")
     args = parser.parse_args(argv)
+    if args.summarise:
+        rows = {}
+        for path in args.summarise:
+            rows.update(rows_of_file(path))
+        summarise(rows, args.bound_deg, args.rise_deg)
+        pathlib.Path(args.output).mkdir(parents=True, exist_ok=True)
+        print(f"figure: {per_cycle_figure(rows, args.output)}")
+        return 0
     names = args.case or ["sliding_mode", "fixed"]
     rows_file = pathlib.Path(args.rows or pathlib.Path(args.output) / "rows.jsonl")
     rows_file.parent.mkdir(parents=True, exist_ok=True)
@@ -123,19 +204,11 @@ def main(argv=None):
         f"{args.cycles} cycles of {args.reference} on {args.patient}: {wall:.0f} s wall "
         f"for {len(names)} runs"
     )
-    print("cycle | " + " | ".join(f"{name}: {COLUMNS}" for name in metrics))
-    rows = {name: entry["fes"]["per_cycle"] for name, entry in metrics.items()}
-    for index in range(max((len(r) for r in rows.values()), default=0)):
-        cells = [
-            row_cells(rows[name][index]) if index < len(rows[name]) else "n/a" for name in metrics
-        ]
-        print(f"{index + 1} | " + " | ".join(cells))
-    for name, case_rows in rows.items():
-        cycle = first_cycle_above(case_rows, args.bound_deg)
-        print(
-            f"{name}: right ankle error above {args.bound_deg} deg first in cycle "
-            f"{cycle if cycle is not None else 'none'} of {len(case_rows)}"
-        )
+    summarise(
+        {name: entry["fes"]["per_cycle"] for name, entry in metrics.items()},
+        args.bound_deg,
+        args.rise_deg,
+    )
     for name, reason in failures.items():
         print(f"{name}: did not run: {reason}")
     print(f"report: {report}")

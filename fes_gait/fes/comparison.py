@@ -30,6 +30,7 @@ CASES = (
     ("sliding_mode", None, "sliding_mode"),
 )
 COLOURS = {
+    "fixed": "orange",
     "healthy": "grey",
     "untreated": "black",
     "foot_drop": "green",
@@ -196,64 +197,46 @@ def figures(results, folder):
         axes.legend(fontsize="small")
         axes.grid(alpha=0.3)
     paths["cycle"] = _save(figure, folder / "fes_comparison_cycle.png")
-    figure = Figure(figsize=(11, 7), dpi=100, layout="constrained")
-    (error_axes, ankle_axes, clearance_axes), (charge_axes, fitness_axes, spare) = figure.subplots(
-        2, 3
-    )
-    spare.axis("off")
     from fes_gait.fes.metrics import per_cycle
 
-    for name, result in results.items():
-        rows = per_cycle(result.tracking, result.fes)
-        cycles = [row["cycle"] for row in rows]
-        error_axes.plot(
-            cycles,
-            [row["max_joint_error_deg"] for row in rows],
-            "o-",
-            color=COLOURS.get(name),
-            label=name,
-        )
-        ankle_axes.plot(
-            cycles,
-            [row["r_ankle_max_error_deg"] for row in rows],
-            "o-",
-            color=COLOURS.get(name),
-            label=name,
-        )
-        fitness_axes.plot(
-            cycles,
-            [np.nan if row["fitness_min"] is None else row["fitness_min"] for row in rows],
-            "o-",
-            color=COLOURS.get(name),
-            label=name,
-        )
-        clearance_axes.plot(
-            cycles,
-            [
-                np.nan
-                if row["toe_clearance_min_mm"]["right"] is None
-                else row["toe_clearance_min_mm"]["right"]
-                for row in rows
-            ],
-            "o-",
-            color=COLOURS.get(name),
-            label=name,
-        )
-        charge_axes.plot(
-            cycles, [row["charge_uC"] for row in rows], "o-", color=COLOURS.get(name), label=name
-        )
-    error_axes.set(title="Largest joint angle error [deg]", xlabel="gait cycle")
-    clearance_axes.set(title="Right toe clearance in swing [mm]", xlabel="gait cycle")
-    charge_axes.set(title="Stimulation charge [uC per cycle]", xlabel="gait cycle")
-    ankle_axes.set(title="Right ankle: largest error [deg]", xlabel="gait cycle")
-    fitness_axes.set(
-        title="Lowest fitness of a stimulated muscle (1 = fresh)", xlabel="gait cycle"
-    )
-    for axes in (error_axes, ankle_axes, clearance_axes, charge_axes, fitness_axes):
+    rows = {name: per_cycle(result.tracking, result.fes) for name, result in results.items()}
+    paths["per_cycle"] = per_cycle_figure(rows, folder)
+    return paths
+
+
+PER_CYCLE_PANELS = (
+    ("max_joint_error_deg", "Largest joint angle error [deg]"),
+    ("r_ankle_max_error_deg", "Right ankle: largest error [deg]"),
+    ("r_toe_clearance_mm", "Right toe clearance in swing [mm]"),
+    ("charge_uC", "Stimulation charge [uC per cycle]"),
+    ("fitness_min", "Lowest fitness of a stimulated muscle (1 = fresh)"),
+    ("r_ankle_unmet_rms_Nm", "Right ankle deficit stimulation could not give, RMS [N m]"),
+)
+
+
+def _panel_value(row, key):
+    value = row["toe_clearance_min_mm"]["right"] if key == "r_toe_clearance_mm" else row.get(key)
+    return np.nan if value is None else value
+
+
+def per_cycle_figure(rows, folder, name="fes_comparison_per_cycle.png"):
+    """The per-cycle figure of {case: fes_gait.fes.metrics.per_cycle rows} (a long walk's trends;
+    also drawn from a long walk's rows file while it runs); returns its path."""
+    figure = Figure(figsize=(11, 7), dpi=100, layout="constrained")
+    grid = figure.subplots(2, 3).ravel()
+    for axes, (key, title) in zip(grid, PER_CYCLE_PANELS):
+        for case, case_rows in rows.items():
+            axes.plot(
+                [row["cycle"] for row in case_rows],
+                [_panel_value(row, key) for row in case_rows],
+                "o-" if len(case_rows) < 40 else "-",
+                color=COLOURS.get(case),
+                label=case,
+            )
+        axes.set(title=title, xlabel="gait cycle")
         axes.legend(fontsize="small")
         axes.grid(alpha=0.3)
-    paths["per_cycle"] = _save(figure, folder / "fes_comparison_per_cycle.png")
-    return paths
+    return _save(figure, pathlib.Path(folder) / name)
 
 
 def write_report(results, folder, versions=None, failures=None):
