@@ -52,4 +52,4 @@ nodes:
 record:
   output: ../out/fes_sliding_mode/bag
   compression: none
-  topics: [/gait/state, /control/moments, /gait/patient, /gait/events, /fes/stimulation, /fes/status, /fes/applied_activation]
+  topics: [/gait/reference, /gait/reference/summary, /gait/state, /control/moments, /gait/patient, /gait/events, /fes/stimulation, /fes/status, /fes/applied_activation]

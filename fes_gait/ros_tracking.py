@@ -20,7 +20,14 @@ from fes_gait.model.joints import COORDINATES, JOINTS, RESIDUALS
 from fes_gait.paths import config_file
 from fes_gait.timeseries import nanoseconds
 from fes_gait.patient.record import PatientRecorder
-from fes_gait.topics import ACTIVATION_TOPIC, MOMENTS_TOPIC, PATIENT_TOPIC, STATE_TOPIC
+from fes_gait.topics import (
+    ACTIVATION_TOPIC,
+    MOMENTS_TOPIC,
+    PATIENT_TOPIC,
+    REFERENCE_SUMMARY_TOPIC,
+    REFERENCE_TOPIC,
+    STATE_TOPIC,
+)
 
 # the player checks its look-ahead every 50 ms of simulated time: a /clock every 10 ms paces it,
 # and
@@ -115,7 +122,8 @@ def graph_for(
     return GraphConfig(
         source=pathlib.Path("<fes-gait track --ros>"),
         nodes=nodes,
-        record_topics=(STATE_TOPIC, MOMENTS_TOPIC)
+        # the reference beside the state, so `fes-gait report BAG` draws the joints against it
+        record_topics=(REFERENCE_TOPIC, REFERENCE_SUMMARY_TOPIC, STATE_TOPIC, MOMENTS_TOPIC)
         + ((PATIENT_TOPIC,) if setup.patient else ())
         + ((ACTIVATION_TOPIC,) if activation_estimator else ()),
         record_output=None if bag_dir is None else pathlib.Path(bag_dir),
