@@ -118,20 +118,36 @@ def sliding_mode_controller_node(setup, controller_params, plant_params, stimula
     )
 
 
+def is_node_script(fes):
+    """True for `--fes PATH.py`: a user's FES controller node
+    (examples/minimal_fes_controller.py)."""
+    return str(fes).endswith(".py")
+
+
+def controller_name(fes):
+    """The FES controller's name in the metrics: the script's stem for a user's node."""
+    return pathlib.Path(fes).stem if is_node_script(fes) else fes
+
+
 def check_graph_controller(fes):
-    """ValueError unless the FES graph runs `fes` (fes_gait.fes.loop.FES_CONTROLLERS but
-    "none")."""
+    """ValueError unless the FES graph runs `fes` (fes_gait.fes.loop.FES_CONTROLLERS but "none",
+    or an existing node script)."""
+    if is_node_script(fes):
+        if not pathlib.Path(fes).is_file():
+            raise ValueError(f"--fes {fes}: no such node script")
+        return
     if fes not in GRAPH_CONTROLLERS:
         raise ValueError(
-            f"--fes {fes} --ros: the FES graph runs {' or '.join(GRAPH_CONTROLLERS)} (the "
-            "untreated "
-            "case is `fes-gait track --patient NAME --ros`)"
+            f"--fes {fes} --ros: the FES graph runs {' or '.join(GRAPH_CONTROLLERS)} or a node "
+            "script (PATH.py; the untreated case is `fes-gait track --patient NAME --ros`)"
         )
 
 
 def fes_node_for(fes, setup, controller_params, plant_params, stimulator_params=None):
-    """The FES controller node of `--fes NAME`."""
+    """The FES controller node of `--fes NAME` (a node script runs on its own defaults)."""
     check_graph_controller(fes)
+    if is_node_script(fes):
+        return NodeSpec(controller_name(fes), str(pathlib.Path(fes).resolve()))
     if fes == "foot_drop":
         return FOOT_DROP_NODE
     return sliding_mode_controller_node(setup, controller_params, plant_params, stimulator_params)
@@ -182,11 +198,11 @@ def run_fes_ros(
         raise RosRunError(f"the FES graph failed (logs in {work_dir / 'logs'})")
     run = run_from_bag(bag_dir, setup, wall)
     stimulator_config, _ = load_parameters_file(stimulator_params or DEFAULT_STIMULATOR_FILE)
-    record = fes_record_from_bag(bag_dir, setup, fes, stimulator_config)
+    record = fes_record_from_bag(bag_dir, setup, controller_name(fes), stimulator_config)
     result = result_of(setup, run)
     parameters = dict(
         result.parameters,
-        fes=fes,
+        fes=controller_name(fes),
         stimulator_params=str(stimulator_params or DEFAULT_STIMULATOR_FILE),
     )
     return FesResult(dataclasses.replace(result, parameters=parameters), record)

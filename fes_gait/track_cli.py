@@ -54,9 +54,10 @@ def _parser():
     )
     parser.add_argument(
         "--fes",
-        choices=("none", "foot_drop", "sliding_mode"),
+        type=_fes_choice,
         help="an FES controller with the simulated stimulator in the loop, on --patient "
-        "(docs/fes_controllers.md); the metrics gain an 'fes' entry",
+        "(docs/fes_controllers.md): none, foot_drop, sliding_mode, or with --ros a node "
+        "script PATH.py (examples/minimal_fes_controller.py); the metrics gain an 'fes' entry",
     )
     parser.add_argument(
         "--stimulator-params",
@@ -101,6 +102,18 @@ def _parser():
         "--work-dir", help="with --ros: where the bag and logs go (default: a temporary folder)"
     )
     return parser
+
+
+def _fes_choice(value):
+    from fes_gait.fes.loop import FES_CONTROLLERS
+    from fes_gait.fes_graph import is_node_script
+
+    if value in FES_CONTROLLERS or is_node_script(value):
+        return value
+    raise argparse.ArgumentTypeError(
+        f"invalid choice: {value!r} (choose from {', '.join(FES_CONTROLLERS)}, or a node "
+        "script PATH.py with --ros)"
+    )
 
 
 def library_inputs(args):
@@ -230,9 +243,15 @@ def main(argv=None):
 
 def _track_fes(args, inputs):
     from fes_gait.fes.loop import track_fes
+    from fes_gait.fes_graph import is_node_script
 
     if args.ros:
         return _track_fes_ros(args, inputs)
+    if is_node_script(args.fes):
+        raise ValueError(
+            f"--fes {args.fes}: a node script runs in the FES graph (add --ros); a library "
+            "controller file goes to `fes-gait demo --controller FILE`"
+        )
     return track_fes(
         args.reference, fes=args.fes, stimulator_params=args.stimulator_params, **inputs
     )
