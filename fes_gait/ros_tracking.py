@@ -20,14 +20,8 @@ from fes_gait.model.joints import COORDINATES, JOINTS, RESIDUALS
 from fes_gait.paths import config_file
 from fes_gait.timeseries import nanoseconds
 from fes_gait.patient.record import PatientRecorder
-from fes_gait.topics import (
-    ACTIVATION_TOPIC,
-    MOMENTS_TOPIC,
-    PATIENT_TOPIC,
-    REFERENCE_SUMMARY_TOPIC,
-    REFERENCE_TOPIC,
-    STATE_TOPIC,
-)
+from fes_gait import topics
+from fes_gait.topics import ACTIVATION_TOPIC, MOMENTS_TOPIC, PATIENT_TOPIC, STATE_TOPIC
 
 # the player checks its look-ahead every 50 ms of simulated time: a /clock every 10 ms paces it,
 # and
@@ -123,7 +117,12 @@ def graph_for(
         source=pathlib.Path("<fes-gait track --ros>"),
         nodes=nodes,
         # the reference beside the state, so `fes-gait report BAG` draws the joints against it
-        record_topics=(REFERENCE_TOPIC, REFERENCE_SUMMARY_TOPIC, STATE_TOPIC, MOMENTS_TOPIC)
+        record_topics=(
+            topics.REFERENCE_TOPIC,
+            topics.REFERENCE_SUMMARY_TOPIC,
+            STATE_TOPIC,
+            MOMENTS_TOPIC,
+        )
         + ((PATIENT_TOPIC,) if setup.patient else ())
         + ((ACTIVATION_TOPIC,) if activation_estimator else ()),
         record_output=None if bag_dir is None else pathlib.Path(bag_dir),
