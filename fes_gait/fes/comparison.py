@@ -209,8 +209,8 @@ PER_CYCLE_PANELS = (
     ("r_ankle_max_error_deg", "Right ankle: largest error [deg]"),
     ("r_toe_clearance_mm", "Right toe clearance in swing [mm]"),
     ("charge_uC", "Stimulation charge [uC per cycle]"),
-    ("fitness_min", "Lowest fitness of a stimulated muscle (1 = fresh)"),
-    ("r_ankle_unmet_rms_Nm", "Right ankle deficit stimulation could not give, RMS [N m]"),
+    ("fitness_min", "Lowest stimulated-muscle fitness (1 = fresh)"),
+    ("r_ankle_unmet_rms_Nm", "R ankle deficit not given, RMS [N m]"),
 )
 
 
