@@ -15,6 +15,7 @@ sliding_mode's `unmet_deficit_rms_Nm` (the controller's deficit is not on the co
 
 import dataclasses
 import json
+import pathlib
 import subprocess
 import sys
 import threading
@@ -35,7 +36,7 @@ NOT_ON_THE_TOPICS = {"unmet_deficit_rms_Nm"}
 
 
 def track(work, fes, *extra, env=None):
-    out = work / f"{fes}{'_ros' if extra else ''}.json"
+    out = work / f"{pathlib.Path(fes).stem}{'_ros' if extra else ''}.json"
     run = subprocess.run(
         [
             sys.executable,

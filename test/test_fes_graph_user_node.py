@@ -5,33 +5,15 @@ place of foot_drop_stimulator (player, sliding_mode_node, gait_sim_node, stimula
 script; lockstep), and mine.json has the schema of the shipped controllers' metrics
 (`--fes foot_drop`), key for key, with the stimulation the node commanded through the swing."""
 
-import json
-import subprocess
-import sys
-
 import pytest
 from conftest import REPO, SHARED
 from ros_processes import ros_environment
+from test_fes_graph import track
 
 pytestmark = pytest.mark.ros  # starts ROS 2 (test/conftest.py)
 
 VICON = SHARED / "data" / "vicon_normal.gcd"
-PLANT = REPO / "config" / "plant_moment_analysis.yaml"
 EXAMPLE = REPO / "examples" / "minimal_fes_controller.py"
-
-
-def track(out, fes, *extra, env=None):
-    run = subprocess.run(
-        [sys.executable, "-m", "fes_gait.cli", "track", str(VICON), "--cycles", "1"]
-        + ["--ground", "model", "--plant-params", str(PLANT), "--patient", "drop_foot_right"]
-        + ["--fes", str(fes), "--metrics", str(out), *extra],
-        capture_output=True,
-        text=True,
-        timeout=1500,
-        env=env,
-    )
-    assert run.returncode == 0, run.stdout + run.stderr
-    return json.loads(out.read_text())
 
 
 def schema(value, path=""):
@@ -46,10 +28,9 @@ def schema(value, path=""):
 def test_the_example_node_runs_in_the_fes_graph_and_reports_in_the_shipped_schema(tmp_path):
     if not VICON.is_file():
         pytest.skip("vicon_normal.gcd (../shared/data) is not present")
-    shipped = track(tmp_path / "foot_drop.json", "foot_drop")
-    work = tmp_path / "ros"
+    shipped = track(tmp_path, "foot_drop")
     env = ros_environment(tmp_path / "log")
-    mine = track(tmp_path / "mine.json", EXAMPLE, "--ros", "--work-dir", str(work), env=env)
+    mine = track(tmp_path, str(EXAMPLE), "--ros", "--work-dir", str(tmp_path / "ros"), env=env)
     assert schema(mine) == schema(shipped)
     assert mine["fes"]["controller"] == "minimal_fes_controller"
     channel = mine["fes"]["channels"]["1:r_tibialis_anterior"]
