@@ -20,6 +20,7 @@ from fes_gait.model.joints import COORDINATES, JOINTS, RESIDUALS
 from fes_gait.paths import config_file
 from fes_gait.timeseries import nanoseconds
 from fes_gait.patient.record import PatientRecorder
+from fes_gait import topics
 from fes_gait.topics import ACTIVATION_TOPIC, MOMENTS_TOPIC, PATIENT_TOPIC, STATE_TOPIC
 
 # the player checks its look-ahead every 50 ms of simulated time: a /clock every 10 ms paces it,
@@ -115,7 +116,13 @@ def graph_for(
     return GraphConfig(
         source=pathlib.Path("<fes-gait track --ros>"),
         nodes=nodes,
-        record_topics=(STATE_TOPIC, MOMENTS_TOPIC)
+        # the reference beside the state, so `fes-gait report BAG` draws the joints against it
+        record_topics=(
+            topics.REFERENCE_TOPIC,
+            topics.REFERENCE_SUMMARY_TOPIC,
+            STATE_TOPIC,
+            MOMENTS_TOPIC,
+        )
         + ((PATIENT_TOPIC,) if setup.patient else ())
         + ((ACTIVATION_TOPIC,) if activation_estimator else ()),
         record_output=None if bag_dir is None else pathlib.Path(bag_dir),
