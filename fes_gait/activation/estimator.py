@@ -21,9 +21,9 @@ One step (thesis 3.12 / 7.4, outside the control loop):
 5. the excitation that takes the previous filtered activation to this one through the activation
    dynamics (one step late by construction: live, the next activation is not known yet).
 
-Speed: steps 2-5 run as one numba kernel (`_step_kernel`) on the strategies' and filters' own
-kernels, after the capacity's kernel (docs/library_speed.md); the filters' design and start (scipy)
-stay in Python, and happen only at the first steps and after a gap.
+Speed: steps 2-5 run as one numba kernel (`estimator_kernel.step_kernel`) on the strategies' and
+filters' own kernels, after the capacity's kernel (docs/library_speed.md); the filters' design and
+start (scipy) stay in Python, and happen only at the first steps and after a gap.
 
 Offline (:func:`estimate_series` with ``zero_lag=True``) the moments are pre-filtered forward and
 backward, the raw activations come from the same steps and are then filtered forward and backward,
@@ -37,7 +37,6 @@ import dataclasses
 import math
 from typing import NamedTuple, Optional
 
-import numba
 import numpy as np
 
 from fes_gait.model.joints import N_JOINTS
@@ -46,22 +45,18 @@ from fes_gait.model.muscles import load_muscle_model
 from .capacity import (
     FIBRE_STATES,
     MuscleCapacity,
-    _equilibrium_capacity_kernel,
-    _targets_kernel,
     muscle_capacity,
 )
 from .filters import (
-    _excitation_kernel,
-    _lowpass_step_kernel,
     excitation_for_activation,
     lowpass_initial_state,
     lowpass_sections,
-    nan_to_zero,
     zero_lag_lowpass,
 )
+from .estimator_kernel import requested_only, step_kernel, strategy_kernel
 from .groups import load_groups
-from .static_optimisation import DEFAULT_RESERVE_OPTIMAL_MOMENT, static_optimisation_kernel
-from .thesis import thesis_plan, thesis_strategy_kernel
+from .static_optimisation import DEFAULT_RESERVE_OPTIMAL_MOMENT
+from .thesis import thesis_plan
 
 __all__ = [
     "STRATEGIES",
@@ -203,35 +198,12 @@ def initial_estimator_state(estimator):
     return EstimatorState(math.nan, np.zeros(n), UNSTARTED, np.zeros(N_JOINTS), UNSTARTED, ())
 
 
-@numba.njit(cache=True)
-def _strategy_kernel(thesis, arms, active, passive, moments, strategy):
-    """raw_activations on arrays (capacity.active_targets, then the strategy; strategy: the
-    tuple of _strategy_arguments): (targets finite, activation (94,), reserve (9,), multipliers
-    (9,))."""
-    include_passive, summing, lumbar_pair, legs, membership, w, warm_starts, count = strategy
-    n_joints = moments.shape[0]
-    passive_moments = np.dot(arms.T, passive) if include_passive else np.zeros(n_joints)
-    targets, requested, finite = _targets_kernel(moments, passive_moments, include_passive)
-    if not finite:
-        return False, np.empty(0), np.empty(0), np.empty(0)
-    active_moments = arms * active.reshape(-1, 1)  # MuscleCapacity.active_moments
-    if thesis:
-        units, reserve = thesis_strategy_kernel(
-            active_moments, targets, requested, summing, lumbar_pair, legs, membership
-        )
-        return True, units, reserve, np.zeros(n_joints)
-    units, reserve, multipliers, _, _ = static_optimisation_kernel(
-        active_moments, targets, requested, w, warm_starts, count
-    )
-    return True, units, reserve, multipliers
-
-
 _NO_PLAN = (np.zeros((0, 0)), np.zeros(2, dtype=np.int64), np.zeros((0, 15), dtype=np.int64))
 _NO_WARM_STARTS = np.zeros((0, N_JOINTS))
 
 
 def _strategy_arguments(estimator, multipliers):
-    """_strategy_kernel's last argument: the strategy's constants and warm starts, one tuple."""
+    """strategy_kernel's last argument: the strategy's constants and warm starts, one tuple."""
     plan = estimator.plan
     count = min(len(multipliers), 2)
     return (
@@ -254,7 +226,7 @@ def raw_activations(estimator, capacity, moments, multipliers=()):
     moments = np.asarray(moments, dtype=float)
     if moments.shape != (N_JOINTS,):
         raise ValueError(f"moments must have shape ({N_JOINTS},), got {moments.shape}")
-    finite, units, reserve, found = _strategy_kernel(
+    finite, units, reserve, found = strategy_kernel(
         estimator.plan is not None,
         capacity.moment_arms,
         capacity.active_force,
@@ -291,94 +263,6 @@ def _filter_start(cutoff_hz, order, running, dt, previous):
     return sections, state
 
 
-@numba.njit(cache=True)
-def _requested_only(moments, filtered):
-    """The filter runs on 0 where a joint is not requested (NaN), so that NaN never enters its
-    state; the output keeps the NaN there (1-D arrays)."""
-    out = np.empty(moments.shape[0])
-    for j in range(moments.shape[0]):
-        out[j] = math.nan if math.isnan(moments[j]) else filtered[j]
-    return out
-
-
-@numba.njit(cache=True)
-def _causal_step(sections, state, x):
-    """(filtered x, next state): the low-pass step, or x itself with no sections."""
-    if sections.shape[0] == 0:
-        return x, state
-    return _lowpass_step_kernel(sections, state, x)
-
-
-@numba.njit(cache=True)
-def _step_kernel(
-    angles,
-    kernel_arrays,
-    moments,
-    moment_sections,
-    moment_state,
-    previous,
-    activation_sections,
-    activation_state,
-    dt,
-    rate,
-    averaging_t,
-    thesis,
-    arms,
-    active,
-    passive,
-    strategy,
-):
-    """estimate_step's steps 1-5 (module docstring): the capacity is the equilibrium one at the
-    angles (9,) (kernel_arrays: MuscleModel.kernel_arrays) unless given (arms (94, 9), active and
-    passive force). Returns (status: 0 done, 1 a moment not finite, 2 the capacity's input bad;
-    pre-filtered moments, raw activation, reserve, multipliers, the two filters' states,
-    activation, excitation, excitation clipped, group means)."""
-    n = previous.shape[0]
-    activation, excitation, clipped = np.empty(n), np.empty(n), np.zeros(n, dtype=np.bool_)
-    smooth = raw = reserve = multipliers = group_means = np.empty(0)  # each replaced when run
-    status = 0
-    if arms.shape[0] == 0:
-        joints, floats, ints, path_start, table, constants = kernel_arrays
-        arms, _, active, passive, valid = _equilibrium_capacity_kernel(
-            angles, previous, joints, floats, ints, path_start, table, constants
-        )
-        status = 0 if valid else 2
-    if status == 0:
-        smooth, moment_state = _causal_step(moment_sections, moment_state, nan_to_zero(moments))
-        finite, raw, reserve, multipliers = _strategy_kernel(
-            thesis,
-            arms,
-            active,
-            passive,
-            _requested_only(moments, smooth),
-            strategy,
-        )
-        status = 0 if finite else 1
-    if status == 0:
-        filtered, activation_state = _causal_step(activation_sections, activation_state, raw)
-        for i in range(n):
-            value = filtered[i]
-            activation[i] = 0.0 if value < 0.0 else (1.0 if value > 1.0 else value)
-        if math.isnan(dt):
-            excitation[:] = activation
-        else:
-            excitation, clipped = _excitation_kernel(previous, activation, dt, rate)
-        group_means = np.dot(activation, averaging_t)
-    states = (moment_state, activation_state)
-    return (
-        status,
-        smooth,
-        raw,
-        reserve,
-        multipliers,
-        states,
-        activation,
-        excitation,
-        clipped,
-        group_means,
-    )
-
-
 def estimate_step(estimator, state, t, joint_angles, moments):
     """(new EstimatorState, ActivationEstimate) at time t [s] from joint angles (9,) [rad] and
     joint moments (9,) [N m] (NaN: not requested). Times must increase."""
@@ -404,7 +288,7 @@ def estimate_step(estimator, state, t, joint_angles, moments):
     activation_sections, activation_state = _filter_start(
         estimator.cutoff_hz, order, state.activation_filter, dt, state.activation
     )
-    out = _step_kernel(
+    out = step_kernel(
         angles if in_kernel else _NO_ANGLES,
         muscle_model.kernel_arrays,
         moments,
@@ -473,7 +357,7 @@ def estimate_series(estimator, t, joint_angles, moments, *, zero_lag=False, stat
                 step,
                 estimator.filter_order,
             )
-            moments = _requested_only(moments.ravel(), filtered.ravel()).reshape(moments.shape)
+            moments = requested_only(moments.ravel(), filtered.ravel()).reshape(moments.shape)
         steps_estimator = dataclasses.replace(estimator, moment_cutoff_hz=0.0)
     else:
         steps_estimator = estimator
