@@ -28,7 +28,7 @@ with scripted times (test/test_lockstep.py). The node does the publishing and th
 import dataclasses
 import enum
 
-FALLBACKS = ("stop", "hold", "zero")
+from fes_gait.model.session_options import FALLBACKS  # one rule: what a late command falls back to
 
 
 class Pace(enum.Enum):
