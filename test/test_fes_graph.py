@@ -10,7 +10,8 @@ the same order per control step, and the plant waits for each step's answers, so
 equal as numbers, as the tracking graph's are (test_ros_tracking). The `patient` entry is compared
 too: the plant node publishes its patient report (/gait/patient) and the run reads it back from the
 bag into the library's patient record. What the ROS metrics lack (and the comparison leaves out):
-sliding_mode's `unmet_deficit_rms_Nm` (the controller's deficit is not on the contract's topics).
+sliding_mode's `unmet_deficit_rms_Nm` and the per-cycle rows' `r_ankle_unmet_rms_Nm` (the
+controller's deficit is not on the contract's topics).
 """
 
 import dataclasses
@@ -32,7 +33,7 @@ pytestmark = pytest.mark.ros  # starts ROS 2 (test/conftest.py)
 VICON = SHARED / "data" / "vicon_normal.gcd"
 PLANT = REPO / "config" / "plant_moment_analysis.yaml"
 TIMING = {"real_time_factor", "wall_time_s"}
-NOT_ON_THE_TOPICS = {"unmet_deficit_rms_Nm"}
+NOT_ON_THE_TOPICS = {"unmet_deficit_rms_Nm", "r_ankle_unmet_rms_Nm"}  # the controller's deficit
 
 
 def track(work, fes, *extra, env=None, patient="drop_foot_right"):
@@ -67,12 +68,14 @@ def track(work, fes, *extra, env=None, patient="drop_foot_right"):
     return json.loads(out.read_text())
 
 
-def comparable(mapping):
-    return {
-        k: (comparable(v) if isinstance(v, dict) else v)
-        for k, v in mapping.items()
-        if k not in TIMING | NOT_ON_THE_TOPICS
-    }
+def comparable(value):
+    """The metrics without timing and what is on no topic, in mappings and in lists of them (the
+    per-cycle rows)."""
+    if isinstance(value, list):
+        return [comparable(v) for v in value]
+    if not isinstance(value, dict):
+        return value
+    return {k: comparable(v) for k, v in value.items() if k not in TIMING | NOT_ON_THE_TOPICS}
 
 
 @pytest.fixture(scope="module")

@@ -7,15 +7,12 @@ fall is refused by residual reduction with an error naming it.
 One run of 1 cycle (it ends at the fall: about 0.94 s, measured 2026-12-20).
 """
 
-import types
-
 import numpy as np
 import pytest
 
 from conftest import shared_file
 
 from fes_gait.control.metrics import tracking_metrics
-from fes_gait.control.residual_reduction import _whole_run
 from fes_gait.control.tracking import track
 from fes_gait.model.joints import JOINT_INDEX, ROOT_DOFS, joint_angles
 from fes_gait.patient import load_patient
@@ -73,11 +70,3 @@ def test_untreated_kafo_knees_hold_and_cannot_follow(kafo_run):
     # the orthosis's moments are reported apart: the applied voluntary knee moment stays 0
     voluntary = run.patient["voluntary_moments"][:, [JOINT_INDEX[j] for j in KNEES]]
     assert not voluntary.any()
-
-
-def test_residual_reduction_refuses_a_run_a_fall_ended():
-    fallen = types.SimpleNamespace(run=types.SimpleNamespace(fall_time_s=0.431))
-    with pytest.raises(ValueError, match=r"patient fell at t = 0.431 s.*--no-residual-reduction"):
-        _whole_run(fallen)
-    whole = types.SimpleNamespace(run=types.SimpleNamespace(fall_time_s=None))
-    assert _whole_run(whole) is whole

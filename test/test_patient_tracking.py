@@ -87,6 +87,7 @@ def test_drop_foot_right_on_subject01(tmp_path):
                 str(SUBJECT01_IK),
                 "--ground",
                 "measured",
+                "--no-residual-reduction",  # healthy above is the unreduced model's too
                 "--patient",
                 "drop_foot_right",
                 "--plant-params",

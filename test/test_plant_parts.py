@@ -96,7 +96,7 @@ def test_the_output_views_cover_the_output_vector_once(muscle_model, skeleton_mo
 
 def test_benchmarks_reach_no_private_attribute():
     """The benchmarks use the public compiled plant (PlantModel.compiled), not a model's
-    internals."""
+    internals (a benchmark's own class may keep private state: `self._x`)."""
     private = []
     for path in sorted((REPO / "benchmarks").glob("*.py")):
         for node in ast.walk(ast.parse(path.read_text())):
@@ -105,6 +105,7 @@ def test_benchmarks_reach_no_private_attribute():
                 and node.attr.startswith("_")
                 and not node.attr.startswith("__")
                 and node.attr not in NAMEDTUPLE_API
+                and not (isinstance(node.value, ast.Name) and node.value.id == "self")
             ):
                 private.append(f"{path.name}:{node.lineno} .{node.attr}")
     assert private == []

@@ -278,3 +278,23 @@ def test_subject01_residuals_shrink_and_tracking_holds(reduced):
     model = load_skeleton_model(reduced.model_file)
     assert model.total_mass == pytest.approx(reduced.result.plant_model.skeleton.total_mass)
     assert reduced.result.controller.skeleton.total_mass == pytest.approx(model.total_mass)
+
+
+def test_a_patient_runs_on_the_model_the_subject_reduced(tmp_path):
+    """The reduction's runs are the subject's own (a patient who cannot follow would teach the
+    model its deficit); the patient runs last, on the adjusted model and kinematics."""
+    reduced = reduce_residuals(
+        SUBJECT01_IK,
+        out_dir=tmp_path,
+        iterations=1,
+        ground="measured",
+        cycles=1,
+        patient="drop_foot_right",
+    )
+    assert reduced.first.run.patient is None and len(reduced.history) == 2
+    assert reduced.result.run.patient is not None
+    subject_mass = reduced.first.plant_model.skeleton.total_mass
+    assert reduced.result.plant_model.skeleton.total_mass == pytest.approx(
+        subject_mass + reduced.correction.mass_change_kg
+    )
+    assert reduced.correction.root_height_shift_m != 0.0

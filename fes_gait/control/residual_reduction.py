@@ -331,18 +331,6 @@ def corrected(correction, mean_residuals, skeleton, subject_mass):
     )
 
 
-def _whole_run(result):
-    """The result, unless a patient's fall ended it: the residuals of a run that stopped early say
-    nothing about the model (and its arrays are shorter than the reference's)."""
-    fall = result.run.fall_time_s
-    if fall is not None:
-        raise ValueError(
-            f"residual reduction needs a run over the whole reference, but the patient fell at "
-            f"t = {fall:.3f} s (track with --no-residual-reduction)"
-        )
-    return result
-
-
 def reduce_residuals(
     reference,
     *,
@@ -350,13 +338,17 @@ def reduce_residuals(
     iterations=ITERATIONS,
     model_params=None,
     kinematics=True,
+    patient=None,
     **track_options,
 ):
     """Track, correct mass and trunk COM from the mean residuals, re-track on the adjusted model
     `iterations` times; the adjusted model is written to out_dir/<reference stem>_rra_model.yaml.
     model_params: the starting skeleton file (None: the plant file's, else the default);
     kinematics: correct the root path and the trunk and pelvis angles too (else mass and trunk
-    centre of mass only)."""
+    centre of mass only). The reduction adjusts the subject's model to the subject's data, so its
+    runs are the subject's own; with `patient` (a profile), the last run is the patient's on the
+    adjusted model and kinematics (a patient who cannot follow the reference would otherwise
+    teach the model its deficit)."""
     from fes_gait.control.residual_parts import floor_height_shift
     from fes_gait.control.tracking import prepare_tracking, track
     from fes_gait.model.session import GroundReactionBuffer
@@ -364,7 +356,7 @@ def reduce_residuals(
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     model_file = out_dir / f"{pathlib.Path(reference).stem}_rra_model.yaml"
-    first = result = _whole_run(track(reference, subject_model=model_params, **track_options))
+    first = result = track(reference, subject_model=model_params, **track_options)
     source = model_params or result.options.plant.model_params or DEFAULT_MODEL_FILE
     subject_mass = float(result.plant_model.skeleton.total_mass)
     length_factor = float(result.plant_model.skeleton.total_height) / float(
@@ -373,6 +365,18 @@ def reduce_residuals(
     correction = Correction()
     history = [(correction, mean_cycle_residuals(result))]
     start = (first.reference.cycles - 1) * first.reference.stride_time
+
+    def track_adjusted(correction, **patient_option):
+        return track(
+            reference,
+            subject_model=model_file,
+            trajectory_correction=lambda trajectory: shifted_trajectory(
+                trajectory, correction, first.reference.stride_time, start
+            ),
+            **track_options,
+            **patient_option,
+        )
+
     # the measured ground reactions, for the floor height and the angles' residual response
     buffer = GroundReactionBuffer()
     if kinematics:
@@ -396,17 +400,10 @@ def reduce_residuals(
                 angle_shift=angle_path_shift(result, buffer, correction.angle_shift),
             )
         write_adjusted_model(model_file, source, subject_mass, correction, length_factor)
-        result = _whole_run(
-            track(
-                reference,
-                subject_model=model_file,
-                trajectory_correction=lambda trajectory, c=correction: shifted_trajectory(
-                    trajectory, c, first.reference.stride_time, start
-                ),
-                **track_options,
-            )
-        )
+        result = track_adjusted(correction)
         history.append((correction, mean_cycle_residuals(result)))
+    if patient is not None:
+        result = track_adjusted(correction, patient=patient)
     kinematics_file = write_kinematics(
         out_dir / f"{pathlib.Path(reference).stem}_rra_kinematics.csv", result.trajectory
     )
